@@ -1,0 +1,38 @@
+"""Indirect Spotlights: bake the sun's first diffuse bounce into editable spot lights.
+
+Importing the package needs no bpy; register() brings in the Blender-facing modules. The
+NumPy core lives in bake/ (rsm, matching, spatial, clustering, units, sun_camera).
+"""
+
+_cli_handle = None
+
+
+def _modules():
+    from . import operators, properties, ui
+    return properties, operators, ui
+
+
+def register():
+    import bpy
+
+    from .cli import execute_cli
+
+    global _cli_handle
+    properties, operators, ui = _modules()
+    properties.register()
+    for cls in operators.classes + ui.classes:
+        bpy.utils.register_class(cls)
+    _cli_handle = bpy.utils.register_cli_command("indirect_spotlights", execute_cli)
+
+
+def unregister():
+    import bpy
+
+    global _cli_handle
+    properties, operators, ui = _modules()
+    if _cli_handle is not None:
+        bpy.utils.unregister_cli_command(_cli_handle)
+        _cli_handle = None
+    for cls in reversed(operators.classes + ui.classes):
+        bpy.utils.unregister_class(cls)
+    properties.unregister()

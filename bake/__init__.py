@@ -1,0 +1,1 @@
+"""The bake: capture (bpy), the NumPy core (rsm, matching, spatial, clustering, units) and emission (bpy)."""

@@ -1,0 +1,60 @@
+"""Read render passes from a Blender multilayer EXR into NumPy arrays (OpenEXR, no bpy)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .versions import PASS_NAMES
+
+_COMPONENTS = {1: ("Z", "V", "X", "R"), 3: ("XYZ", "RGB"), 4: ("RGBA",)}
+
+
+class ExrError(RuntimeError):
+    """The EXR file is missing, unreadable or lacks a pass."""
+
+
+def read_channels(path: str) -> dict[str, np.ndarray]:
+    """Every channel of an EXR file, by name. Grouped channels (e.g. 'L.DiffCol' holding RGB)
+    are split into 'L.DiffCol.R' etc., so callers see one naming whatever OpenEXR groups."""
+    try:
+        import OpenEXR
+    except ImportError as error:  # pragma: no cover - depends on the installation
+        raise ExrError("the OpenEXR Python package is not installed") from error
+    try:
+        with OpenEXR.File(path, separate_channels=False) as exr:
+            raw = {name: channel.pixels for name, channel in exr.channels().items()}
+    except Exception as error:  # OpenEXR raises plain RuntimeError/OSError variants
+        raise ExrError(f"cannot read EXR {path}: {error}") from error
+    channels: dict[str, np.ndarray] = {}
+    for name, pixels in raw.items():
+        if pixels.ndim == 3:
+            letters = _group_letters(name, pixels.shape[2])
+            for index, letter in enumerate(letters):
+                channels[f"{name}.{letter}"] = pixels[:, :, index]
+        else:
+            channels[name] = pixels
+    return channels
+
+
+def _group_letters(name: str, count: int) -> str:
+    lowered = name.lower()
+    if count == 3 and any(key in lowered for key in ("position", "normal")):
+        return "XYZ"
+    return "RGBA"[:count]
+
+
+def read_pass(channels: dict[str, np.ndarray], layer: str, pass_key: str,
+              components: int) -> np.ndarray:
+    """One render pass as float32, shape (h, w, components), row 0 at the image's top.
+
+    pass_key : a key of versions.PASS_NAMES ('position', 'depth', ...).
+    """
+    for pass_name in PASS_NAMES[pass_key]:
+        for letters in _COMPONENTS[components]:
+            keys = [f"{layer}.{pass_name}.{letter}" for letter in letters[:components]]
+            if all(key in channels for key in keys):
+                return np.stack([np.asarray(channels[key], dtype=np.float32) for key in keys],
+                                axis=-1)
+    available = sorted({name.rsplit(".", 1)[0] for name in channels})
+    raise ExrError(f"render pass {PASS_NAMES[pass_key][0]!r} of layer {layer!r} is missing; "
+                   f"the file has {', '.join(available)}")

@@ -1,0 +1,103 @@
+"""Fit an orthographic camera along a sun to the geometry it can light. Pure NumPy, no bpy.
+
+The camera takes the sun lamp's own orientation (its local -Z is the light's direction), so
+there is no up-vector to choose and no degeneracy for a sun straight down.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SunCamera:
+    """An orthographic camera looking along the sun, with square texels.
+
+    rotation : (3, 3) world-from-camera rotation; columns are the camera's right, up and
+        backward axes (Blender cameras look along local -Z).
+    location_m : (3,) float64, camera position in metres, in front of all geometry.
+    width, height : texels across and down.
+    texel_size_m : edge of one texel, metres (perpendicular to the sun).
+    clip_end_m : distance along the view axis past the farthest geometry, metres.
+    """
+
+    rotation: np.ndarray
+    location_m: np.ndarray
+    width: int
+    height: int
+    texel_size_m: float
+    clip_end_m: float
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector (3,) the sun's light travels along (the camera's view axis)."""
+        return -self.rotation[:, 2]
+
+    @property
+    def ortho_scale_m(self) -> float:
+        """Blender's ortho_scale: the image's larger side in metres."""
+        return max(self.width, self.height) * self.texel_size_m
+
+    @property
+    def footprint_m2(self) -> float:
+        """Area of one texel perpendicular to the sun, m²."""
+        return self.texel_size_m ** 2
+
+    def texel_centres_m(self, depth_m: np.ndarray) -> np.ndarray:
+        """World positions (h, w, 3) float64 of texel centres at view depths (h, w), metres.
+
+        Row 0 is the top of the image (the camera's +up side), as OpenEXR stores it.
+        """
+        h, w = depth_m.shape
+        x = (np.arange(w) + 0.5 - w / 2.0) * self.texel_size_m
+        y = (h / 2.0 - np.arange(h) - 0.5) * self.texel_size_m
+        right, up = self.rotation[:, 0], self.rotation[:, 1]
+        return (self.location_m + x[None, :, None] * right + y[:, None, None] * up
+                + depth_m.astype(np.float64)[:, :, None] * self.direction)
+
+
+def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: int) -> SunCamera:
+    """Camera along the sun that sees every corner, with `resolution` texels on its long side.
+
+    corners_m : (m, 3) world points bounding the lit geometry (bounding-box corners).
+    sun_rotation : (3, 3) the sun lamp's world rotation (orthonormal columns x, y, z).
+    resolution : texels along the longer side of the fitted rectangle, >= 1.
+    """
+    corners_m = np.asarray(corners_m, dtype=np.float64)
+    if len(corners_m) == 0 or not np.all(np.isfinite(corners_m)):
+        raise ValueError("no finite geometry bounds to fit the sun camera to")
+    if resolution < 1:
+        raise ValueError(f"resolution must be at least 1, got {resolution}")
+    rotation = _orthonormal(np.asarray(sun_rotation, dtype=np.float64))
+    centre = corners_m.mean(axis=0)
+    local = (corners_m - centre) @ rotation  # columns: right, up, backward
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    extent = hi - lo
+    span = float(max(extent[0], extent[1]))
+    # Flat or point-like geometry still needs a finite, positive texel.
+    span = span if span > 0.0 else max(float(extent[2]), 1.0)
+    # One texel of margin all round, so geometry on the bounds is not cut by the frame.
+    margin_texels = 1 if resolution > 2 else 0
+    texel = span / (resolution - 2 * margin_texels)
+    width = min(resolution, int(np.ceil(extent[0] / texel - 1e-9)) + 2 * margin_texels)
+    height = min(resolution, int(np.ceil(extent[1] / texel - 1e-9)) + 2 * margin_texels)
+    width, height = max(width, 1), max(height, 1)
+    depth_span = float(extent[2])
+    margin = max(depth_span, span) * 0.01 + texel
+    mid = centre + rotation[:, 0] * (lo[0] + hi[0]) / 2 + rotation[:, 1] * (lo[1] + hi[1]) / 2
+    # Camera sits in front of the geometry's sun-facing side (local +Z is backward).
+    location = mid + rotation[:, 2] * (hi[2] + margin)
+    return SunCamera(rotation=rotation, location_m=location, width=width, height=height,
+                     texel_size_m=texel, clip_end_m=depth_span + 2.0 * margin)
+
+
+def _orthonormal(rotation: np.ndarray) -> np.ndarray:
+    """Nearest rotation to `rotation` (3, 3), dropping scale and shear from a lamp's matrix."""
+    u, _, vt = np.linalg.svd(rotation)
+    result = u @ vt
+    if np.linalg.det(result) < 0:
+        u[:, -1] *= -1
+        result = u @ vt
+    return result

@@ -1,0 +1,163 @@
+"""The headless command.
+
+Two entry points, one function (run):
+  blender -b level.blend -c indirect_spotlights bake --output baked.blend [options]
+  python -m indirect_spotlights bake level.blend --output baked.blend [options]
+Errors print one line on stderr and return a non-zero exit code; no output file is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+EXIT_OK, EXIT_BAKE_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    """A bad command line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would print usage and exit; we report one line
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="indirect_spotlights",
+                     description="Bake the sun's first diffuse bounce into spot lights.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    bake = commands.add_parser("bake", help="bake a .blend file")
+    bake.add_argument("input", nargs="?", help="the .blend to bake (default: the open file)")
+    target = bake.add_mutually_exclusive_group()
+    target.add_argument("--output", help="write the baked .blend here")
+    target.add_argument("--in-place", action="store_true", help="save over the input file")
+    bake.add_argument("--json", help="write the bake report (JSON) here")
+    bake.add_argument("--engine", choices=("cycles", "eevee"), default="cycles")
+    bake.add_argument("--resolution", type=int, default=256,
+                      help="texels along the RSM's longer side (default 256)")
+    bake.add_argument("--mode", choices=("thesis", "texel"), default="thesis")
+    bake.add_argument("--sun", default="", help="bake only this sun (object name)")
+    bake.add_argument("--scene", default="", help="scene to bake (default: the active one)")
+    for name, default, unit in (("distance", 1.0, "m"), ("direction", 0.1, ""),
+                                ("color", 0.1, ""), ("depth", 0.1, "m")):
+        bake.add_argument(f"--{name}", type=float, default=default,
+                          help=f"matching limit (default {default}{unit})")
+    return parser
+
+
+def _fail(message: str, code: int) -> int:
+    print(f"indirect_spotlights: error: {message}", file=sys.stderr)
+    return code
+
+
+def run(argv: list[str], open_file: bool) -> int:
+    """Parse argv and bake. open_file: whether an input .blend must be given and loaded
+    (the bpy module) or the open file is baked (inside Blender)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except UsageError as error:
+        return _fail(str(error), EXIT_USAGE)
+    try:
+        return _bake_command(args, open_file)
+    except _CommandError as error:
+        return _fail(str(error), error.code)
+
+
+class _CommandError(Exception):
+    def __init__(self, message: str, code: int):
+        super().__init__(message)
+        self.code = code
+
+
+def _bake_command(args, open_file: bool) -> int:
+    import bpy
+
+    from ..bake.errors import BakeError
+    from ..bake.matching import MatchLimits
+    from ..bake.pipeline import BakeSettings, bake
+
+    if args.input:
+        _open(args.input)
+    elif open_file:
+        raise _CommandError("give the .blend file to bake", EXIT_USAGE)
+    source = bpy.data.filepath
+    if args.in_place and not source:
+        raise _CommandError("--in-place needs a saved .blend file", EXIT_USAGE)
+    output = os.path.abspath(args.output) if args.output else (source if args.in_place else "")
+    if not output:
+        raise _CommandError("give --output FILE.blend or --in-place", EXIT_USAGE)
+    for path in filter(None, (output, args.json)):
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+            raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
+    try:
+        settings = BakeSettings(
+            sun_name=args.sun, engine=args.engine.upper(), resolution=args.resolution,
+            mode=args.mode, limits=MatchLimits(args.distance, args.direction, args.color,
+                                               args.depth)).validated()
+    except (ValueError, BakeError) as error:
+        raise _CommandError(str(error), EXIT_USAGE) from error
+
+    scene = bpy.context.scene
+    if args.scene:
+        scene = bpy.data.scenes.get(args.scene)
+        if scene is None:
+            raise _CommandError(f"no scene named '{args.scene}'", EXIT_USAGE)
+    view_layer = bpy.context.view_layer if scene == bpy.context.scene else scene.view_layers[0]
+    try:
+        with bpy.context.temp_override(scene=scene, view_layer=view_layer):
+            report = bake(bpy.context, settings, _progress_printer())
+        scene.indirect_spotlights.store_report(report)
+    except BakeError as error:
+        raise _CommandError(str(error), EXIT_BAKE_FAILED) from error
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=output, copy=True)
+    except RuntimeError as error:
+        raise _CommandError(f"cannot save {output}: {_first_line(error)}", EXIT_BAKE_FAILED)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as stream:
+            json.dump(report.as_dict() | {"output": output}, stream, indent=2)
+    print(report.summary(), file=sys.stderr)
+    return EXIT_OK
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip().splitlines()
+    return text[-1] if text else type(error).__name__
+
+
+def _open(path: str) -> None:
+    import bpy
+    if not os.path.isfile(path):
+        raise _CommandError(f"no such file: {path}", EXIT_USAGE)
+    try:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path), load_ui=False)
+    except RuntimeError as error:
+        raise _CommandError(f"cannot open {path}: {_first_line(error)}", EXIT_USAGE) from error
+
+
+def _progress_printer():
+    last = {"stage": None}
+
+    def progress(stage: str, fraction: float) -> None:
+        if stage != last["stage"]:
+            last["stage"] = stage
+            print(f"indirect_spotlights: {stage} ({fraction:.0%})", file=sys.stderr)
+    return progress
+
+
+def execute_cli(argv: list[str]) -> int:
+    """Blender's registered command: `blender -b FILE -c indirect_spotlights ...`."""
+    return run(list(argv), open_file=False)
+
+
+def main(argv: list[str]) -> int:
+    """`python -m indirect_spotlights ...` with the bpy module: registers the add-on first."""
+    from .. import register
+    import bpy
+    if not hasattr(bpy.types.Scene, "indirect_spotlights"):
+        register()
+    return run(argv, open_file=True)

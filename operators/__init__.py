@@ -1,0 +1,6 @@
+"""Operators: thin wrappers that call the bake pipeline."""
+
+from .bake import INDIRECT_SPOTLIGHTS_OT_bake
+from .clear import INDIRECT_SPOTLIGHTS_OT_clear
+
+classes = (INDIRECT_SPOTLIGHTS_OT_bake, INDIRECT_SPOTLIGHTS_OT_clear)
