@@ -1,0 +1,1 @@
+"""Demo and test scenes built with bpy (not part of the installed extension)."""
