@@ -7,13 +7,16 @@ temporary camera and the EXR file are removed whether the render succeeds or fai
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass
 
 import bpy
 import numpy as np
+from mathutils import Matrix
 
 from . import exr
 from .errors import BakeError
@@ -65,8 +68,10 @@ def _light_strength(light: bpy.types.Light) -> float:
     return float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0))
 
 
-def find_suns(view_layer: bpy.types.ViewLayer, sun_name: str = "") -> list[Sun]:
-    """The suns that render (all, or the one named). Raises BakeError if there is none."""
+def find_suns(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+              sun_name: str = "") -> list[Sun]:
+    """The suns that render (all, or the one named), with their evaluated orientation
+    (constraints, parents and drivers applied). Raises BakeError if there is none."""
     objects = renderable_objects(view_layer)
     suns = [ob for ob in objects if ob.type == "LIGHT" and ob.data.type == "SUN"]
     if sun_name:
@@ -78,9 +83,10 @@ def find_suns(view_layer: bpy.types.ViewLayer, sun_name: str = "") -> list[Sun]:
         suns = [named]
     if not suns:
         raise BakeError("the scene has no sun lamp that renders")
+    evaluated = [ob.evaluated_get(depsgraph) for ob in suns]
     return [Sun(name=ob.name, rotation=np.array(ob.matrix_world.to_3x3().normalized()),
                 strength_w_m2=_light_strength(ob.data), color=np.array(ob.data.color))
-            for ob in suns]
+            for ob in evaluated]
 
 
 def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
@@ -140,6 +146,24 @@ def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunC
     layer.use_pass_z = True
 
 
+@contextlib.contextmanager
+def _render_log_silenced():
+    """Headless, Blender prints a status line per render step on stdout; a batch bake's
+    output should be its own. Redirects file descriptor 1 while the render runs."""
+    if not bpy.app.background:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, camera: SunCamera,
                     engine: str, directory: str) -> str:
     """Render the passes seen from `camera` into `directory`; returns the EXR's path.
@@ -159,13 +183,14 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
         matrix = np.eye(4)
         matrix[:3, :3] = camera.rotation
         matrix[:3, 3] = camera.location_m
-        camera_object.matrix_world = matrix.T.tolist()
+        camera_object.matrix_world = Matrix(matrix.tolist())
         temp_scene.collection.objects.link(camera_object)
         temp_scene.camera = camera_object
         path = os.path.join(directory, "rsm.exr")
         _configure_render(temp_scene, view_layer.name, camera, engine, path)
-        result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
-                                       layer=view_layer.name)
+        with _render_log_silenced():
+            result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
+                                           layer=view_layer.name)
         if "FINISHED" not in result or not os.path.exists(path):
             raise BakeError(f"the {engine.title()} render of the sun's view did not finish")
         return path

@@ -84,8 +84,8 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
     started = time.perf_counter()
     settings = settings.validated()
     scene, view_layer = context.scene, context.view_layer
-    suns = capture.find_suns(view_layer, settings.sun_name)
     depsgraph = context.evaluated_depsgraph_get()
+    suns = capture.find_suns(view_layer, depsgraph, settings.sun_name)
     corners = capture.lit_geometry_corners(view_layer, depsgraph)
     if len(corners) == 0:
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
