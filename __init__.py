@@ -23,16 +23,31 @@ def register():
     for cls in operators.classes + ui.classes:
         bpy.utils.register_class(cls)
     _cli_handle = bpy.utils.register_cli_command("indirect_spotlights", execute_cli)
+    if not bpy.app.binary_path:
+        # The bpy module (no Blender executable) crashes or hangs at interpreter exit while
+        # a CLI command or these classes are still registered; Blender itself cleans up on
+        # quit, so only the module needs this.
+        import atexit
+        atexit.register(unregister)
 
 
-def unregister():
+def _unregister_cli_command():
     import bpy
 
     global _cli_handle
-    properties, operators, ui = _modules()
     if _cli_handle is not None:
         bpy.utils.unregister_cli_command(_cli_handle)
         _cli_handle = None
+
+
+def unregister():
+    import atexit
+
+    import bpy
+
+    atexit.unregister(unregister)
+    properties, operators, ui = _modules()
+    _unregister_cli_command()
     for cls in reversed(operators.classes + ui.classes):
         bpy.utils.unregister_class(cls)
     properties.unregister()

@@ -214,7 +214,8 @@ def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCame
         positions = exr.read_pass(channels, layer, "position", 3).astype(np.float64)
     else:
         positions = camera.texel_centres_m(depth_m)
-    hit = np.isfinite(depth_m) & (depth_m > 0.0) & (depth_m < camera.clip_end_m)
+    # Background texels read 1e10 (Cycles) or the clip distance (EEVEE).
+    hit = np.isfinite(depth_m) & (depth_m > 0.0) & (depth_m < camera.clip_end_m * (1.0 - 1e-4))
     positions, normals, albedo = positions[hit], normals[hit], albedo[hit]
     # A pass value that is not finite (a broken shader, say) cannot carry light: drop it.
     finite = (np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(normals), axis=1)
