@@ -403,3 +403,83 @@ def test_progress_callback_can_cancel():
 
     with pytest.raises(Cancelled):
         cluster(*random_planes(4, n_planes=2, texels=200), progress=cancel)
+
+
+# --- against a brute-force reading of appendix B + section 3.4 ------------------------------------
+
+def _reference_thesis_labels(positions, normals, flux, limits):
+    """Straight O(n^2) transcription of the thesis's Simplify() and aggregation, no grid."""
+    n = len(positions)
+    norm = np.linalg.norm(flux, axis=1, keepdims=True)
+    chroma = np.where(norm > 0, flux / np.where(norm > 0, norm, 1), 0.0)
+
+    def matches(p, d, c, candidates):
+        out = []
+        for i in candidates:
+            off = positions[i] - p
+            if (off @ off < limits.distance_m ** 2 and 1.0 - normals[i] @ d < limits.direction
+                    and np.sum((chroma[i] - c) ** 2) < limits.color ** 2
+                    and abs(off @ d) < limits.depth_m):
+                out.append(i)
+        return out
+
+    def sampler(indices):
+        s = normals[indices].sum(axis=0)
+        return (positions[indices].mean(axis=0), s / np.linalg.norm(s),
+                (lambda f: f / np.linalg.norm(f) if np.linalg.norm(f) > 0 else 0.0 * f)(flux[indices].sum(axis=0)))
+
+    used = np.zeros(n, dtype=bool)
+    owner = np.full(n, -1)
+    samplers = []
+    while not used.all():
+        seed = int(np.flatnonzero(~used)[0])
+        unused = np.flatnonzero(~used)
+        current = matches(positions[seed], normals[seed], chroma[seed], unused)
+        while True:
+            test = matches(*sampler(current), unused)
+            if len(test) <= len(current):
+                break
+            current = test
+        samplers.append(sampler(current))
+        owner[current] = len(samplers) - 1
+        used[current] = True
+    labels = owner.copy()
+    best = np.full(n, np.inf)
+    for index, (p, d, c) in enumerate(samplers):
+        for i in matches(p, d, c, range(n)):
+            dist2 = (positions[i] - p) @ (positions[i] - p)
+            if dist2 < best[i]:
+                best[i], labels[i] = dist2, index
+    return np.unique(labels, return_inverse=True)[1]
+
+
+def curved_scene(seed, texels=500):
+    """Texels on a sphere cap and a cylinder, normals along the surface normal (they vary)."""
+    rng = np.random.default_rng(seed)
+    # sphere cap, radius 3 m, within 40 deg of the pole
+    theta = np.arccos(rng.uniform(math.cos(math.radians(40)), 1.0, texels // 2))
+    phi = rng.uniform(0, 2 * math.pi, texels // 2)
+    sphere_n = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], 1)
+    sphere_p = 3.0 * sphere_n
+    # cylinder along y, radius 1.5 m, 0..90 deg, 2 m long, beside the sphere
+    alpha = rng.uniform(0, math.pi / 2, texels - texels // 2)
+    cyl_n = np.stack([np.sin(alpha), np.zeros_like(alpha), np.cos(alpha)], 1)
+    cyl_p = cyl_n * 1.5 + np.stack([np.full_like(alpha, 6.0), rng.uniform(0, 2, len(alpha)),
+                                    np.zeros_like(alpha)], 1)
+    positions = np.vstack([sphere_p, cyl_p])
+    normals = np.vstack([sphere_n, cyl_n])
+    flux = np.vstack([np.tile([0.5, 0.4, 0.3], (len(sphere_p), 1)), np.tile([0.2, 0.3, 0.6], (len(cyl_p), 1))])
+    flux *= rng.uniform(0.97, 1.03, flux.shape)
+    return positions, normals, flux, np.full(len(positions), 0.01)
+
+
+@pytest.mark.parametrize("builder", [lambda: curved_scene(30), lambda: curved_scene(31),
+                                     lambda: random_planes(32, n_planes=4, texels=600)])
+def test_thesis_labels_match_a_brute_force_reference(builder):
+    positions, normals, flux, area = builder()
+    limits = MatchLimits()
+    got = thesis_labels(positions, normals, flux, limits)
+    expected = _reference_thesis_labels(positions, normals, flux, limits)
+    np.testing.assert_array_equal(got, expected)
+    lights = cluster(positions, normals, flux, area)
+    np.testing.assert_allclose(lights.flux_w.sum(axis=0), flux.sum(axis=0), rtol=1e-9)

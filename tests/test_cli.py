@@ -1,0 +1,116 @@
+"""The headless command: the registered Blender command's function and `python -m`."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+import builders
+from indirect_spotlights import cli
+from indirect_spotlights.demo import cornell_box
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture
+def cornell_file(addon, tmp_path):
+    cornell_box.build()
+    path = str(tmp_path / "cornell.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    return path
+
+
+def _python_m(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "indirect_spotlights", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def _check_report(path, output):
+    with open(path, encoding="utf-8") as stream:
+        report = json.load(stream)
+    assert report["lights"] >= 10 and report["texels"] > 10000
+    assert len(report["flux_texels_w"]) == 3 and len(report["flux_lights_w"]) == 3
+    np.testing.assert_allclose(report["flux_lights_w"], report["flux_texels_w"], rtol=1e-6)
+    assert set(report["seconds"]) == {"capture", "cluster", "emit", "total"}
+    assert report["settings"]["resolution"] == 256 and report["settings"]["mode"] == "thesis"
+    assert report["blender_version"] == bpy.app.version_string
+    assert report["output"] == output
+    return report
+
+
+def test_registered_command_bakes_the_open_file(cornell_file, tmp_path, addon):
+    """`blender -b cornell.blend -c indirect_spotlights bake ...` calls execute_cli(argv)."""
+    assert addon._cli_handle is not None
+    output, report = str(tmp_path / "baked.blend"), str(tmp_path / "report.json")
+    assert cli.execute_cli(["bake", "--output", output, "--json", report]) == 0
+    _check_report(report, output)
+    bpy.ops.wm.open_mainfile(filepath=output)
+    generated = [ob for ob in bpy.context.scene.objects if ob.indirect_spotlight.generated]
+    assert len(generated) >= 10
+
+
+def test_python_m_bakes_a_file(cornell_file, tmp_path):
+    output, report = str(tmp_path / "baked.blend"), str(tmp_path / "report.json")
+    result = _python_m("bake", cornell_file, "--output", output, "--json", report,
+                       "--resolution", "128", "--engine", "cycles", "--mode", "thesis",
+                       cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert os.path.isfile(output)
+    with open(report, encoding="utf-8") as stream:
+        assert json.load(stream)["settings"]["resolution"] == 128
+    assert "Traceback" not in result.stderr
+
+
+def _assert_one_line_error(result, code, words, output):
+    assert result.returncode == code, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if "error" in line.lower()]
+    assert len(errors) == 1 and words in errors[0], result.stderr
+    assert not os.path.exists(output)
+
+
+def test_bad_input_gives_one_line_and_no_output(cornell_file, tmp_path):
+    output = str(tmp_path / "never.blend")
+    cases = [
+        (("bake", str(tmp_path / "missing.blend"), "--output", output), 2, "no such file"),
+        (("bake", cornell_file, "--output", output, "--resolution", "many"), 2, "invalid int"),
+        (("bake", cornell_file, "--output", output, "--engine", "luxcore"), 2, "invalid choice"),
+        (("bake", cornell_file, "--output", output, "--resolution", "0"), 2, "out of range"),
+        (("bake", cornell_file), 2, "--output"),
+        (("bake", cornell_file, "--output", output, "--sun", "Camera"), 1, "not a sun"),
+    ]
+    for args, code, words in cases:
+        _assert_one_line_error(_python_m(*args, cwd=tmp_path), code, words, output)
+
+
+def test_unreadable_file_and_scene_without_sun(addon, tmp_path):
+    garbage = tmp_path / "garbage.blend"
+    garbage.write_bytes(b"this is not a blend file")
+    output = str(tmp_path / "never.blend")
+    _assert_one_line_error(_python_m("bake", str(garbage), "--output", output, cwd=tmp_path),
+                           2, "cannot open", output)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    builders.plane(bpy.context.scene)
+    sunless = str(tmp_path / "sunless.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=sunless)
+    _assert_one_line_error(_python_m("bake", sunless, "--output", output, cwd=tmp_path),
+                           1, "no sun lamp", output)
+
+
+def test_unwritable_output_paths(cornell_file, tmp_path):
+    """Output under a missing folder, or under a path that is a file: refused before baking.
+    (A read-only folder cannot be tested as root, which CI runs as.)"""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    for output, json_path in ((str(tmp_path / "missing" / "baked.blend"), None),
+                              (str(blocker / "baked.blend"), None),
+                              (str(tmp_path / "ok.blend"), str(blocker / "report.json"))):
+        args = ["bake", "--output", output] + (["--json", json_path] if json_path else [])
+        assert cli.execute_cli(args) == 2
+        assert not os.path.exists(output)
