@@ -182,6 +182,8 @@ def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
             raise ValueError(f"{name} contains NaN or infinite values")
     if np.any(flux_w < 0.0):
         raise ValueError("flux_w must be non-negative")
+    if n and np.max(np.abs(np.einsum("ij,ij->i", normals, normals) - 1.0)) > 1e-3:
+        raise ValueError("normals must be unit vectors")
     if n == 0:
         return aggregate(np.empty(0, dtype=np.int64), positions_m, normals, flux_w, area_m2)
     if mode == "texel":

@@ -1,4 +1,4 @@
-"""Blender light units, one formula each (see docs/light-units.md for the measurements).
+"""Blender light units, one formula each (docs/light-units.md lists the sources).
 
 A spot light of spot_size 180 deg and blend 1 has the intensity profile
 I(theta) = P / (4 pi) * smoothstep(cos theta) (Cycles kernel/light/spot.h), whose hemisphere

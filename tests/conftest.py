@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import bpy
 import pytest
 
 import indirect_spotlights
@@ -10,6 +9,7 @@ import indirect_spotlights
 
 @pytest.fixture(scope="session")
 def addon():
+    # bpy is imported here, not at module level, so the NumPy-core tests run without it.
     indirect_spotlights.register()
     yield indirect_spotlights
     indirect_spotlights.unregister()
@@ -17,5 +17,7 @@ def addon():
 
 @pytest.fixture
 def empty_scene(addon):
+    import bpy
+
     bpy.ops.wm.read_homefile(use_empty=True)
     return bpy.context.scene

@@ -299,6 +299,8 @@ INVALID = {
     "area (n, 1)": _with(3, np.full((4, 1), 0.01)),
     "area too short": _with(3, np.full(3, 0.01)),
     "negative flux": _with(2, np.array([[1, 1, 1], [1, -1e-6, 1], [1, 1, 1], [1, 1, 1]])),
+    "zero normal": _with(1, np.array([UP, UP, [0, 0, 0], UP])),
+    "short normal": _with(1, np.array([UP, UP, [0, 0, 0.9], UP])),
 }
 
 
