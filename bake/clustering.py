@@ -10,13 +10,14 @@ the sum of its texels' flux.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from .matching import MatchLimits, chromaticity, match_mask
-from .spatial import UniformGrid
+from .spatial import CellIndex
 
 MODES = ("thesis", "texel")
 
@@ -66,12 +67,17 @@ def aggregate(labels: np.ndarray, positions_m: np.ndarray, normals: np.ndarray,
     stacked = np.hstack([positions_m, normals, flux_w, area_m2[:, None]])
     for column in range(10):
         sums[:, column] = np.bincount(labels, weights=stacked[:, column], minlength=k)
+    directions = sums[:, 3:6].copy()
+    length = np.linalg.norm(directions, axis=1)
     # A cluster's normals all lie within the direction limit of its sampler, so their sum
-    # cannot vanish; the fallback (the first texel's normal) only guards degenerate input.
-    first_normal = normals[np.unique(labels, return_index=True)[1]] if k else normals[:0]
+    # cannot vanish; a degenerate cluster (opposed normals, given labels) takes the normal
+    # of its first texel.
+    for row in np.flatnonzero(length <= 1e-12):
+        directions[row] = normals[np.flatnonzero(labels == row)[0]]
+        length[row] = 1.0
     return AggregateLights(
         positions_m=sums[:, 0:3] / count[:, None],
-        directions=_normalised(sums[:, 3:6], first_normal),
+        directions=directions / length[:, None],
         flux_w=sums[:, 6:9],
         texel_count=count.astype(np.int64),
         area_m2=sums[:, 9],
@@ -79,80 +85,179 @@ def aggregate(labels: np.ndarray, positions_m: np.ndarray, normals: np.ndarray,
     )
 
 
-def _sampler_of(indices: np.ndarray, positions_m: np.ndarray, normals: np.ndarray,
-                flux_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Aggregate spotlight data of a set of texels: (mean position, unit direction, chroma)."""
-    position = positions_m[indices].mean(axis=0)
-    direction = _normalised(normals[indices].sum(axis=0), normals[indices[0]])
-    chroma = chromaticity(flux_w[indices].sum(axis=0))
-    return position, direction, chroma
+class _SortedTexels:
+    """The texels sorted by cell, laid out so that one matrix product tests a whole slice.
+
+    Each texel's row is [p, n, c, |p|², |c|²] (p position, n normal, c chroma). For a
+    sampler (p_s, n_s, c_s) the product with four weight columns gives
+        |p|² - 2 p.p_s   (< distance² - |p_s|²)
+        p.n_s            (within depth of p_s.n_s)
+        n.n_s            (> 1 - direction)
+        |c|² - 2 c.c_s   (< colour² - |c_s|²)
+    so the four thesis tests become two comparisons against per-column bounds.
+    """
+
+    def __init__(self, positions_m, normals, flux_w, limits: MatchLimits):
+        # Cells of half the distance limit: a query reads about 2.5 x 2.5 cells instead of
+        # 3 x 3 per layer, so fewer candidates fail the distance test.
+        self.index = CellIndex(positions_m, limits.distance_m / 2.0)
+        order = self.index.order
+        n = len(order)
+        self.summands = np.empty((n, 9))    # [position | normal | flux], sorted order
+        np.take(positions_m, order, axis=0, out=self.summands[:, 0:3])
+        np.take(normals, order, axis=0, out=self.summands[:, 3:6])
+        np.take(flux_w, order, axis=0, out=self.summands[:, 6:9])
+        self.positions_m = self.summands[:, 0:3]
+        self.normals = self.summands[:, 3:6]
+        self.flux_w = self.summands[:, 6:9]
+        chroma = chromaticity(self.flux_w)
+        # Stored feature-major (11, n): the product and comparisons then run along
+        # contiguous rows, several times faster than over an (n, 11) block's short rows.
+        self.features = np.empty((11, n))
+        self.features[0:6] = self.summands[:, 0:6].T
+        self.features[6:9] = chroma.T
+        self.features[9] = np.einsum("ij,ij->i", self.positions_m, self.positions_m)
+        self.features[10] = np.einsum("ij,ij->i", chroma, chroma)
+        self.summands_t = np.ascontiguousarray(self.summands.T)
+        self.limits = limits
+
+    def texel_sampler(self, at: int):
+        """A single texel as a sampler: (position, direction, chroma)."""
+        return self.positions_m[at], self.normals[at], chromaticity(self.flux_w[at])
+
+    @staticmethod
+    def sampler_of(sums: np.ndarray, count: int, fallback_normal: np.ndarray):
+        """Aggregate of matched texels from their sums (9,) [sum p, sum n, sum flux]: (mean
+        position, normalised normal sum, chroma of the summed flux)."""
+        # Three-element vectors: Python arithmetic beats NumPy's per-call cost here.
+        nx, ny, nz, fr, fg, fb = sums[3:9].tolist()
+        normal_length = math.sqrt(nx * nx + ny * ny + nz * nz)
+        direction = (np.array([nx, ny, nz]) / normal_length if normal_length > 1e-12
+                     else fallback_normal)
+        flux_length = math.sqrt(fr * fr + fg * fg + fb * fb)
+        chroma = (np.array([fr, fg, fb]) / flux_length if flux_length > 0.0 else np.zeros(3))
+        return sums[0:3] / count, direction, chroma
+
+    def _weights_and_bounds(self, sampler):
+        position, direction, chroma = sampler
+        limits = self.limits
+        weights = np.zeros((4, 11))
+        weights[0, 0:3] = -2.0 * position
+        weights[0, 9] = 1.0
+        weights[1, 0:3] = direction
+        weights[2, 3:6] = direction
+        weights[3, 6:9] = -2.0 * chroma
+        weights[3, 10] = 1.0
+        depth = position @ direction
+        lower = np.array([-np.inf, depth - limits.depth_m, 1.0 - limits.direction, -np.inf])
+        upper = np.array([limits.distance_m ** 2 - position @ position, depth + limits.depth_m,
+                          np.inf, limits.color ** 2 - chroma @ chroma])
+        return weights, lower, upper
+
+    def matches(self, sampler, skip: np.ndarray | None = None, want_sums: bool = True):
+        """The texels that match `sampler`: sorted indices (m,), their squared distances
+        (m,) in m², and (with want_sums) their sums (9,) of position, normal and flux.
+        Texels flagged in `skip` (n,) bool are left out."""
+        weights, lower, upper = self._weights_and_bounds(sampler)
+        position2 = sampler[0] @ sampler[0]
+        found, distances = [], []
+        sums = np.zeros(9)
+        for start, stop in self.index.slices_near(sampler[0], self.limits.distance_m):
+            dots = weights @ self.features[:, start:stop]
+            ok = dots[0] < upper[0]
+            ok &= dots[1] > lower[1]
+            ok &= dots[1] < upper[1]
+            ok &= dots[2] > lower[2]
+            ok &= dots[3] < upper[3]
+            if skip is not None:
+                ok &= ~skip[start:stop]
+            hits = np.flatnonzero(ok)
+            if len(hits) == 0:
+                continue
+            if want_sums:
+                # Summing through the mask reads the slice in place instead of gathering.
+                sums += self.summands_t[:, start:stop] @ ok.astype(np.float64)
+            found.append(hits + start)
+            distances.append(dots[0, hits] + position2)
+        if not found:
+            return np.empty(0, dtype=np.int64), np.empty(0), sums
+        return np.concatenate(found), np.concatenate(distances), sums
+
+
+def _next_unused(used: np.ndarray, start: int, chunk: int = 4096) -> int:
+    """First index >= start with used False, or len(used); reads `used` in chunks."""
+    n = len(used)
+    while start < n:
+        window = used[start:start + chunk]
+        free = np.flatnonzero(~window)
+        if len(free):
+            return start + int(free[0])
+        start += chunk
+    return n
 
 
 def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                   limits: MatchLimits, progress: ProgressCallback | None = None) -> np.ndarray:
     """Cluster labels (n,) int64 by the thesis's sampler refinement and aggregation.
 
-    Refinement (appendix B): the first unused texel seeds a sampler; while the aggregate of
-    the sampler's unused matches has more unused matches than the sampler, it replaces the
-    sampler. The final matches are marked used and their aggregate becomes a sampler.
-    Aggregation (3.4): every texel joins its closest matching sampler. The aggregate of a
-    sampler's matches need not match all of them again; a texel that matches no final
-    sampler stays with the sampler that claimed it during refinement, so none is lost.
+    Refinement (appendix B): the first unused texel (in input order) seeds a sampler; while
+    the aggregate of the sampler's unused matches has more unused matches than the sampler,
+    it replaces the sampler. The final matches are marked used and their aggregate becomes
+    a sampler. Aggregation (3.4): every texel joins its closest matching sampler. The
+    aggregate of a sampler's matches need not match all of them again; a texel that matches
+    no final sampler stays with the sampler that claimed it during refinement, so none is
+    lost.
     """
     n = len(positions_m)
-    chroma = chromaticity(flux_w)
-    grid = UniformGrid(positions_m, limits.distance_m)
-    used = np.zeros(n, dtype=bool)
+    texels = _SortedTexels(positions_m, normals, flux_w, limits)
+    order = texels.index.order
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n)
+    used = np.zeros(n, dtype=bool)        # sorted order
+    used_input = np.zeros(n, dtype=bool)  # input order, for finding the next seed
     owner = np.full(n, -1, dtype=np.int64)
-    samplers: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    samplers = []
 
-    def unused_matches(sampler):
-        position, direction, color = sampler
-        near = grid.candidates(position)
-        near = near[~used[near]]
-        ok = match_mask(position, direction, color, positions_m[near], normals[near],
-                        chroma[near], limits)
-        return near[ok]
-
-    seed = 0
-    done = 0
-    while seed < n:
-        if used[seed]:
-            seed += 1
-            continue
-        current = (positions_m[seed], normals[seed], chroma[seed])
-        matches = unused_matches(current)  # contains the seed itself: all four tests are 0
+    seed, done = 0, 0
+    while True:
+        seed = _next_unused(used_input, seed)
+        if seed >= n:
+            break
+        at = rank[seed]
+        seed_normal = texels.normals[at]
+        # The seed matches itself (all four tests are 0), so no match set is empty.
+        matches, _, sums = texels.matches(texels.texel_sampler(at), skip=used)
         while True:
-            test = _sampler_of(matches, positions_m, normals, flux_w)
-            test_matches = unused_matches(test)
+            test = texels.sampler_of(sums, len(matches), seed_normal)
+            test_matches, _, test_sums = texels.matches(test, skip=used)
             if len(test_matches) <= len(matches):
                 break
-            matches = test_matches
-        samplers.append(_sampler_of(matches, positions_m, normals, flux_w))
+            matches, sums = test_matches, test_sums
+        samplers.append(texels.sampler_of(sums, len(matches), seed_normal))
         owner[matches] = len(samplers) - 1
         used[matches] = True
+        used_input[order[matches]] = True
         done += len(matches)
         if progress is not None:
             progress(0.5 * done / n)
 
     # Aggregation: closest matching sampler, ties to the earlier sampler.
     best_distance2 = np.full(n, np.inf)
-    labels = owner.copy()
-    for index, (position, direction, color) in enumerate(samplers):
-        near = grid.candidates(position)
-        ok = match_mask(position, direction, color, positions_m[near], normals[near],
-                        chroma[near], limits)
-        near = near[ok]
-        offset = positions_m[near] - position
-        distance2 = np.einsum("ij,ij->i", offset, offset)
+    labels = owner
+    for number, sampler in enumerate(samplers):
+        near, distance2, _ = texels.matches(sampler, want_sums=False)
         closer = distance2 < best_distance2[near]
         best_distance2[near[closer]] = distance2[closer]
-        labels[near[closer]] = index
-        if progress is not None and index % 64 == 0:
-            progress(0.5 + 0.5 * index / len(samplers))
-    # Samplers that every texel left for a closer one emit nothing: renumber compactly.
-    _, compact = np.unique(labels, return_inverse=True)
-    return compact.astype(np.int64)
+        labels[near[closer]] = number
+        if progress is not None and number % 64 == 0:
+            progress(0.5 + 0.5 * number / len(samplers))
+    # Samplers that every texel left for a closer one emit nothing: renumber compactly,
+    # keeping the samplers' order, and return to input order.
+    kept = np.bincount(labels, minlength=len(samplers)) > 0
+    compact = (np.cumsum(kept) - 1)[labels]
+    result = np.empty(n, dtype=np.int64)
+    result[order] = compact
+    return result
 
 
 def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,

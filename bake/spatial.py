@@ -1,56 +1,81 @@
-"""A uniform grid over points, so a neighbourhood query touches 27 cells, not every point.
+"""A sorted cell index over points: a radius query becomes a few contiguous slices.
 
-The thesis indexes its spotlights in an octree whose cells are the distance limit; a hashed
-uniform grid with the same cell size answers the same radius query with one sort up front.
-No bpy here.
+The thesis indexes its spotlights in an octree whose cells are the distance limit. Here the
+points are sorted once by cell (x, then y, then z), so the cells of one (x, y) column that a
+query needs are one contiguous run, and runs of neighbouring columns often join. The caller
+sorts its own arrays by `order` and computes on slices (views, no copies). No bpy here.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-_NEIGHBOUR_OFFSETS = np.array(
-    [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], dtype=np.int64)
 
+class CellIndex:
+    """Points bucketed into cubic cells of edge `cell_size_m`, sorted by cell.
 
-class UniformGrid:
-    """Points bucketed into cubic cells of edge `cell_size_m`.
-
-    points_m : ndarray, shape (n, 3), metres. Coordinates are taken relative to the points'
-    minimum corner, so cell indices stay small however far the scene is from the origin.
+    points_m : ndarray, shape (n, 3), metres. Cells are counted from the points' minimum
+    corner, so indices stay small however far the scene is from the origin.
+    order : ndarray, shape (n,), the original index of each point in sorted order.
     """
 
     def __init__(self, points_m: np.ndarray, cell_size_m: float):
-        if not cell_size_m > 0.0 or not np.isfinite(cell_size_m):
+        if not (np.isfinite(cell_size_m) and cell_size_m > 0.0):
             raise ValueError(f"cell size must be a positive finite number, got {cell_size_m!r}")
         points_m = np.asarray(points_m, dtype=np.float64)
         self.cell_size_m = float(cell_size_m)
         self.origin_m = points_m.min(axis=0) if len(points_m) else np.zeros(3)
-        cells = self._cell_of(points_m)
-        # One cell of margin on every side so that neighbour keys never wrap around.
-        self._dims = cells.max(axis=0) + 3 if len(points_m) else np.ones(3, dtype=np.int64)
+        cells = self._cells(points_m)
+        self._dims = (cells.max(axis=0) + 1) if len(points_m) else np.ones(3, dtype=np.int64)
         keys = self._key(cells)
-        self._order = np.argsort(keys, kind="stable")
-        self._sorted_keys = keys[self._order]
+        self.order = np.argsort(keys, kind="stable")
+        self._sorted_keys = keys[self.order]
 
-    def _cell_of(self, points_m: np.ndarray) -> np.ndarray:
-        return np.floor((points_m - self.origin_m) / self.cell_size_m).astype(np.int64) + 1
+    def _cells(self, points_m: np.ndarray) -> np.ndarray:
+        return np.floor((points_m - self.origin_m) / self.cell_size_m).astype(np.int64)
 
     def _key(self, cells: np.ndarray) -> np.ndarray:
         return (cells[..., 0] * self._dims[1] + cells[..., 1]) * self._dims[2] + cells[..., 2]
 
-    def candidates(self, point_m: np.ndarray) -> np.ndarray:
-        """Indices (ascending) of every point within one cell of `point_m`'s cell, shape (m,).
-
-        Includes every point closer than cell_size_m to point_m (and some farther ones).
-        """
-        cell = self._cell_of(np.asarray(point_m, dtype=np.float64)[None, :])[0]
-        neighbours = cell[None, :] + _NEIGHBOUR_OFFSETS
-        inside = np.all((neighbours >= 0) & (neighbours < self._dims), axis=1)
-        keys = np.unique(self._key(neighbours[inside]))
-        starts = np.searchsorted(self._sorted_keys, keys, side="left")
-        stops = np.searchsorted(self._sorted_keys, keys, side="right")
-        ranges = [self._order[a:b] for a, b in zip(starts, stops) if b > a]
-        if not ranges:
-            return np.empty(0, dtype=np.int64)
-        return np.sort(np.concatenate(ranges))
+    def slices_near(self, point_m: np.ndarray, radius_m: float,
+                    max_gap: int = 2048) -> list[tuple[int, int]]:
+        """Sorted-order ranges [start, stop) that hold every point within radius_m of point_m
+        (and some farther ones). Ranges are ascending and do not overlap. Ranges less than
+        `max_gap` points apart are joined: reading a few extra points costs less than
+        another slice."""
+        # A query touches a few dozen columns: plain Python arithmetic on them costs less
+        # than NumPy's per-call overhead, and two searchsorted calls find all their runs.
+        cell = self.cell_size_m
+        lx, ly, lz = ((float(point_m[axis]) - float(self.origin_m[axis])) / cell
+                      for axis in range(3))
+        reach = radius_m / cell
+        nx, ny, nz = (int(d) for d in self._dims)
+        x0, x1 = max(int(math.floor(lx - reach)), 0), min(int(math.floor(lx + reach)), nx - 1)
+        y0, y1 = max(int(math.floor(ly - reach)), 0), min(int(math.floor(ly + reach)), ny - 1)
+        z0, z1 = max(int(math.floor(lz - reach)), 0), min(int(math.floor(lz + reach)), nz - 1)
+        if x1 < x0 or y1 < y0 or z1 < z0:
+            return []
+        reach2 = reach * reach
+        firsts = []
+        for cx in range(x0, x1 + 1):
+            gap_x = max(cx - lx, lx - (cx + 1), 0.0)
+            for cy in range(y0, y1 + 1):
+                gap_y = max(cy - ly, ly - (cy + 1), 0.0)
+                if gap_x * gap_x + gap_y * gap_y <= reach2:  # column within the radius
+                    firsts.append((cx * ny + cy) * nz)
+        if not firsts:
+            return []
+        column = np.array(firsts, dtype=np.int64)
+        starts = np.searchsorted(self._sorted_keys, column + z0, side="left").tolist()
+        stops = np.searchsorted(self._sorted_keys, column + z1, side="right").tolist()
+        ranges: list[tuple[int, int]] = []
+        for start, stop in zip(starts, stops):
+            if stop <= start:
+                continue
+            if ranges and start - ranges[-1][1] <= max_gap:
+                ranges[-1] = (ranges[-1][0], stop)
+            else:
+                ranges.append((start, stop))
+        return ranges

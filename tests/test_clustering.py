@@ -351,16 +351,18 @@ def _strip():
 def test_refinement_of_the_first_sampler_by_hand(monkeypatch):
     positions, normals, flux, _ = _strip()
     calls = []
-    original = clustering._sampler_of
+    original = clustering._SortedTexels.matches
 
-    def spy(indices, *args):
-        calls.append(np.asarray(indices).tolist())
-        return original(indices, *args)
+    def spy(self, sampler, skip=None, want_sums=True):
+        found = original(self, sampler, skip, want_sums)
+        if skip is not None:  # refinement queries; aggregation queries pass no skip mask
+            calls.append(sorted(self.index.order[found[0]].tolist()))
+        return found
 
-    monkeypatch.setattr(clustering, "_sampler_of", spy)
+    monkeypatch.setattr(clustering._SortedTexels, "matches", spy)
     thesis_labels(positions, normals, flux, MatchLimits())
-    # The sequence of match sets the first sampler is aggregated from; the last one (0..12)
-    # is repeated: the test sampler that did not win, then the final sampler.
+    # The unused matches of each sampler in turn: the seed, then each test sampler; the
+    # last set (0..12) repeats when the test sampler does not win.
     assert calls[:5] == [list(range(7)), list(range(10)), list(range(12)), list(range(13)),
                          list(range(13))]
     assert calls[5:] == [list(range(13, 20)), list(range(13, 21)), list(range(13, 21))]

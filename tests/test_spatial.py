@@ -1,11 +1,25 @@
-"""UniformGrid (bake/spatial.py) against brute force."""
+"""CellIndex (bake/spatial.py) against brute force."""
 
 import math
 
 import numpy as np
 import pytest
 
-from indirect_spotlights.bake.spatial import UniformGrid
+from indirect_spotlights.bake.spatial import CellIndex
+
+
+class UniformGrid:
+    """Radius-one-cell queries on a CellIndex, answered as original point indices."""
+
+    def __init__(self, points, cell):
+        self.index = CellIndex(points, cell)
+        self.cell = cell
+
+    def candidates(self, query, max_gap=0):
+        ranges = self.index.slices_near(query, self.cell, max_gap=max_gap)
+        if not ranges:
+            return np.empty(0, dtype=np.int64)
+        return np.sort(np.concatenate([self.index.order[a:b] for a, b in ranges]))
 
 
 def _brute_within(points, query, radius):
@@ -128,6 +142,19 @@ def test_duplicate_points_are_all_returned():
 def test_rejects_non_positive_cell_size(cell):
     with pytest.raises(ValueError):
         UniformGrid(np.zeros((4, 3)), cell)
+
+
+def test_joined_slices_still_hold_every_near_point():
+    rng = np.random.default_rng(21)
+    points = rng.uniform(0.0, 30.0, size=(4000, 3))
+    points[:2000, 2] = 1.0
+    grid = UniformGrid(points, 1.0)
+    for query in points[::97]:
+        ranges = grid.index.slices_near(query, 1.0)
+        assert all(a < b for a, b in ranges)
+        assert all(ranges[i][1] < ranges[i + 1][0] for i in range(len(ranges) - 1))
+        need = _brute_within(points, query, 1.0)
+        assert set(need) <= set(grid.candidates(query, max_gap=2048).tolist())
 
 
 def test_brute_force_helper_is_strict():
