@@ -103,27 +103,24 @@ class _SortedTexels:
         self.index = CellIndex(positions_m, limits.distance_m / 2.0)
         order = self.index.order
         n = len(order)
-        self.summands = np.empty((n, 9))    # [position | normal | flux], sorted order
-        np.take(positions_m, order, axis=0, out=self.summands[:, 0:3])
-        np.take(normals, order, axis=0, out=self.summands[:, 3:6])
-        np.take(flux_w, order, axis=0, out=self.summands[:, 6:9])
-        self.positions_m = self.summands[:, 0:3]
-        self.normals = self.summands[:, 3:6]
-        self.flux_w = self.summands[:, 6:9]
-        chroma = chromaticity(self.flux_w)
-        # Stored feature-major (11, n): the product and comparisons then run along
-        # contiguous rows, several times faster than over an (n, 11) block's short rows.
-        self.features = np.empty((11, n))
-        self.features[0:6] = self.summands[:, 0:6].T
-        self.features[6:9] = chroma.T
-        self.features[9] = np.einsum("ij,ij->i", self.positions_m, self.positions_m)
-        self.features[10] = np.einsum("ij,ij->i", chroma, chroma)
-        self.summands_t = np.ascontiguousarray(self.summands.T)
+        # Feature-major layouts (k, n): the per-query product, comparisons and masked sums
+        # run along contiguous rows, several times faster than over (n, k) rows of 9-11.
+        self.summands = np.empty((9, n))    # [position | normal | flux] per texel, sorted
+        np.take(positions_m.T, order, axis=1, out=self.summands[0:3])
+        np.take(normals.T, order, axis=1, out=self.summands[3:6])
+        np.take(flux_w.T, order, axis=1, out=self.summands[6:9])
+        length = np.sqrt(np.einsum("ij,ij->j", self.summands[6:9], self.summands[6:9]))
+        chroma = np.divide(self.summands[6:9], length, out=np.zeros((3, n)), where=length > 0)
+        self.features = np.empty((11, n))   # [position | normal | chroma | |p|² | |c|²]
+        self.features[0:6] = self.summands[0:6]
+        self.features[6:9] = chroma
+        self.features[9] = np.einsum("ij,ij->j", self.summands[0:3], self.summands[0:3])
+        self.features[10] = np.einsum("ij,ij->j", chroma, chroma)
         self.limits = limits
 
     def texel_sampler(self, at: int):
         """A single texel as a sampler: (position, direction, chroma)."""
-        return self.positions_m[at], self.normals[at], chromaticity(self.flux_w[at])
+        return self.summands[0:3, at], self.summands[3:6, at], self.features[6:9, at]
 
     @staticmethod
     def sampler_of(sums: np.ndarray, count: int, fallback_normal: np.ndarray):
@@ -176,7 +173,7 @@ class _SortedTexels:
                 continue
             if want_sums:
                 # Summing through the mask reads the slice in place instead of gathering.
-                sums += self.summands_t[:, start:stop] @ ok.astype(np.float64)
+                sums += self.summands[:, start:stop] @ ok.astype(np.float64)
             found.append(hits + start)
             distances.append(dots[0, hits] + position2)
         if not found:
@@ -224,7 +221,7 @@ def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
         if seed >= n:
             break
         at = rank[seed]
-        seed_normal = texels.normals[at]
+        seed_normal = texels.summands[3:6, at]
         # The seed matches itself (all four tests are 0), so no match set is empty.
         matches, _, sums = texels.matches(texels.texel_sampler(at), skip=used)
         while True:

@@ -62,42 +62,53 @@ def remove_generated(scene: bpy.types.Scene) -> int:
     return len(objects)
 
 
-def _build(batch: LightBatch, first_index: int) -> list[bpy.types.Object]:
-    lights = batch.lights
-    power_w, color = spot_power_and_color(lights.flux_w)
-    positions = lights.positions_m + lights.directions * batch.offset_m
-    created: list[bpy.types.Object] = []
-    try:
-        for row in range(lights.count):
-            if power_w[row] <= 0.0:
-                continue
-            name = f"Bounce.{first_index + len(created):05d}"
-            data = bpy.data.lights.new(name, "SPOT")
-            ob = bpy.data.objects.new(name, data)
-            created.append(ob)
-            data.spot_size = SPOT_SIZE_RAD
-            data.spot_blend = SPOT_BLEND
-            data.energy = float(power_w[row])
-            data.color = color[row].tolist()
-            data.shadow_soft_size = 0.0
-            data.show_cone = False
-            # EEVEE cuts every light off at a radius set by its power; bounce lights are many
-            # and weak, so they get an explicit reach instead of going silently black.
-            data.use_custom_distance = True
-            data.cutoff_distance = batch.reach_m
-            ob.location = positions[row].tolist()
-            ob.rotation_mode = "QUATERNION"
-            ob.rotation_quaternion = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
-            tag = ob.indirect_spotlight
-            tag.generated = True
-            tag.sun = batch.sun
-            tag.flux_w = lights.flux_w[row].tolist()
-            tag.texel_count = int(lights.texel_count[row])
-            tag.area_m2 = float(lights.area_m2[row])
-    except BaseException:
-        _discard(created)
-        raise
-    return created
+def _new_light(name: str) -> bpy.types.Object:
+    return bpy.data.objects.new(name, bpy.data.lights.new(name, "SPOT"))
+
+
+def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
+           color, flux_w, texel_count: int, area_m2: float, reach_m: float) -> None:
+    """Make `ob` the spot light of one cluster (every field, so a reused light is fresh)."""
+    data = ob.data
+    data.spot_size = SPOT_SIZE_RAD
+    data.spot_blend = SPOT_BLEND
+    data.energy = power_w
+    data.color = color
+    data.shadow_soft_size = 0.0
+    data.show_cone = False
+    # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
+    # weak, so they get an explicit reach instead of going silently black.
+    data.use_custom_distance = True
+    data.cutoff_distance = reach_m
+    ob.location = position
+    ob.rotation_mode = "QUATERNION"
+    ob.rotation_quaternion = rotation
+    ob.scale = (1.0, 1.0, 1.0)
+    tag = ob.indirect_spotlight
+    tag.generated = True
+    tag.sun = sun
+    tag.flux_w = flux_w
+    tag.texel_count = texel_count
+    tag.area_m2 = area_m2
+
+
+def _rows(batches: list[LightBatch]) -> list[tuple]:
+    """The arguments of _apply for every light that carries flux, in batch order."""
+    rows = []
+    for batch in batches:
+        lights = batch.lights
+        power_w, color = spot_power_and_color(lights.flux_w)
+        positions = lights.positions_m + lights.directions * batch.offset_m
+        values = (positions, lights.directions, power_w, color, lights.flux_w)
+        if not all(np.all(np.isfinite(v)) for v in values):
+            raise ValueError("refusing to emit lights with NaN or infinite values")
+        for row in np.flatnonzero(power_w > 0.0):
+            rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
+            rows.append((batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
+                         color[row].tolist(), lights.flux_w[row].tolist(),
+                         int(lights.texel_count[row]), float(lights.area_m2[row]),
+                         batch.reach_m))
+    return rows
 
 
 def _discard(objects: list[bpy.types.Object]) -> None:
@@ -106,19 +117,42 @@ def _discard(objects: list[bpy.types.Object]) -> None:
 
 
 def emit(scene: bpy.types.Scene, batches: list[LightBatch]) -> list[bpy.types.Object]:
-    """Replace the scene's generated lights by the batches' lights; returns the new objects."""
+    """Replace the scene's generated lights by the batches' lights; returns the lights.
+
+    The previous bake's light objects are reused in name order (deleting and creating
+    thousands of IDs costs seconds; updating them costs milliseconds); only the shortfall
+    is created and only the surplus deleted. Everything that can fail (values, new IDs)
+    happens before the first existing light is changed.
+    """
+    rows = _rows(batches)
+    existing = sorted(generated_lights(scene), key=lambda ob: ob.name)
+    reusable = [ob for ob in existing if ob.data.type == "SPOT" and ob.data.users == 1]
+    reused = reusable[:len(rows)]
     created: list[bpy.types.Object] = []
     try:
-        for batch in batches:
-            created.extend(_build(batch, len(created)))
-        remove_generated(scene)
+        taken = set(bpy.data.objects.keys())
+        index = 0
+        while len(reused) + len(created) < len(rows):
+            name = f"Bounce.{index:05d}"
+            index += 1
+            if name in taken:
+                continue
+            created.append(_new_light(name))
         collection = output_collection(scene)
-        for ob in created:
-            collection.objects.link(ob)
     except BaseException:
-        _discard([ob for ob in created if ob.users_collection == ()])
+        _discard(created)
         raise
-    return created
+    objects = reused + created
+    for ob, row in zip(objects, rows):
+        _apply(ob, *row)
+    for ob in created:
+        collection.objects.link(ob)
+    kept = set(reused)
+    surplus = [ob for ob in existing if ob not in kept]
+    if surplus:
+        data = [ob.data for ob in surplus if ob.data.users <= 1]
+        bpy.data.batch_remove(ids=surplus + data)
+    return objects
 
 
 def emitted_flux_w(objects: list[bpy.types.Object]) -> np.ndarray:
