@@ -39,6 +39,7 @@ class Sun:
     rotation: np.ndarray  # (3, 3) world rotation of the lamp
     strength_w_m2: float
     color: np.ndarray  # (3,) linear RGB
+    bounce_intensity: float = 1.0  # the artist's per-sun multiplier of its bounce lights
 
     @property
     def direction(self) -> np.ndarray:
@@ -85,7 +86,8 @@ def find_suns(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
         raise BakeError("the scene has no sun lamp that renders")
     evaluated = [ob.evaluated_get(depsgraph) for ob in suns]
     return [Sun(name=ob.name, rotation=np.array(ob.matrix_world.to_3x3().normalized()),
-                strength_w_m2=_light_strength(ob.data), color=np.array(ob.data.color))
+                strength_w_m2=_light_strength(ob.data), color=np.array(ob.data.color),
+                bounce_intensity=float(ob.original.indirect_sun.bounce_intensity))
             for ob in evaluated]
 
 

@@ -35,6 +35,7 @@ class AggregateLights:
     texel_count : (k,) int64.
     area_m2 : (k,) float64, summed surface area of the cluster's texels.
     labels : (n,) int64, the light each input texel went to.
+    radius_m : (k,) float64, metres, the farthest texel's distance from the light's position.
     """
 
     positions_m: np.ndarray
@@ -43,6 +44,12 @@ class AggregateLights:
     texel_count: np.ndarray
     area_m2: np.ndarray
     labels: np.ndarray
+    radius_m: np.ndarray
+
+    def shifted(self, offset_m: np.ndarray) -> "AggregateLights":
+        """The same lights moved by offset_m (3,), metres."""
+        return AggregateLights(self.positions_m + offset_m, self.directions, self.flux_w,
+                               self.texel_count, self.area_m2, self.labels, self.radius_m)
 
     @property
     def count(self) -> int:
@@ -75,8 +82,14 @@ def aggregate(labels: np.ndarray, positions_m: np.ndarray, normals: np.ndarray,
     for row in np.flatnonzero(length <= 1e-12):
         directions[row] = normals[np.flatnonzero(labels == row)[0]]
         length[row] = 1.0
+    means = sums[:, 0:3] / np.maximum(count, 1)[:, None]
+    radius = np.zeros(k)
+    if k:
+        offset = positions_m - means[labels]
+        np.maximum.at(radius, labels, np.sqrt(np.einsum("ij,ij->i", offset, offset)))
     return AggregateLights(
-        positions_m=sums[:, 0:3] / count[:, None],
+        positions_m=means,
+        radius_m=radius,
         directions=directions / length[:, None],
         flux_w=sums[:, 6:9],
         texel_count=count.astype(np.int64),
@@ -193,9 +206,28 @@ def _next_unused(used: np.ndarray, start: int, chunk: int = 4096) -> int:
     return n
 
 
+def _drain(steps, progress: ProgressCallback | None):
+    """Run a step generator to its end, passing each fraction to progress; its result."""
+    while True:
+        try:
+            fraction = next(steps)
+        except StopIteration as finished:
+            return finished.value
+        if progress is not None:
+            progress(fraction)
+
+
 def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                   limits: MatchLimits, progress: ProgressCallback | None = None) -> np.ndarray:
-    """Cluster labels (n,) int64 by the thesis's sampler refinement and aggregation.
+    """Cluster labels (n,) int64 by the thesis's method; see thesis_label_steps."""
+    return _drain(thesis_label_steps(positions_m, normals, flux_w, limits), progress)
+
+
+def thesis_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                       limits: MatchLimits):
+    """Generator: yields the fraction done (0..1) after each sampler, returns the labels.
+
+    Labels (n,) int64 by the thesis's sampler refinement and aggregation.
 
     Refinement (appendix B): the first unused texel (in input order) seeds a sampler; while
     the aggregate of the sampler's unused matches has more unused matches than the sampler,
@@ -235,8 +267,7 @@ def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
         used[matches] = True
         used_input[order[matches]] = True
         done += len(matches)
-        if progress is not None:
-            progress(0.5 * done / n)
+        yield 0.5 * done / n
 
     # Aggregation: closest matching sampler, ties to the earlier sampler.
     best_distance2 = np.full(n, np.inf)
@@ -246,8 +277,8 @@ def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
         closer = distance2 < best_distance2[near]
         best_distance2[near[closer]] = distance2[closer]
         labels[near[closer]] = number
-        if progress is not None and number % 64 == 0:
-            progress(0.5 + 0.5 * number / len(samplers))
+        if number % 64 == 0:
+            yield 0.5 + 0.5 * number / len(samplers)
     # Samplers that every texel left for a closer one emit nothing: renumber compactly,
     # keeping the samplers' order, and return to input order.
     kept = np.bincount(labels, minlength=len(samplers)) > 0
@@ -260,7 +291,16 @@ def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
 def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
             area_m2: np.ndarray, mode: str = "thesis", limits: MatchLimits = MatchLimits(),
             progress: ProgressCallback | None = None) -> AggregateLights:
-    """Cluster texels into aggregate lights.
+    """Cluster texels into aggregate lights; see cluster_steps for the arguments."""
+    return _drain(cluster_steps(positions_m, normals, flux_w, area_m2, mode, limits), progress)
+
+
+def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                  area_m2: np.ndarray, mode: str = "thesis",
+                  limits: MatchLimits = MatchLimits()):
+    """Generator: yields the fraction done (0..1) as it goes, returns AggregateLights.
+
+    A caller that stops iterating (closes the generator) cancels at no cost.
 
     positions_m : (n, 3) float, metres; pass them relative to a local origin for scenes far
         from the world origin (float64 keeps millimetres at 10^5 m either way).
@@ -291,7 +331,40 @@ def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
     if mode == "texel":
         labels = np.arange(n, dtype=np.int64)
     else:
-        labels = thesis_labels(positions_m, normals, flux_w, limits, progress)
-    if progress is not None:
-        progress(1.0)
+        labels = yield from thesis_label_steps(positions_m, normals, flux_w, limits)
+    yield 1.0
     return aggregate(labels, positions_m, normals, flux_w, area_m2)
+
+
+def merge_to_budget(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
+                    flux_w: np.ndarray, area_m2: np.ndarray, budget: int) -> AggregateLights:
+    """At most `budget` lights: the weakest lights' texels join the nearest kept light.
+
+    Lights are ranked by summed flux (W, all channels); the `budget` strongest stay. Each
+    texel of a dropped light goes to the nearest kept light whose direction faces the same
+    way (n . n_kept > 0), or the nearest kept light if none does. Flux is conserved exactly.
+    Arrays as in cluster(); budget >= 1.
+    """
+    if budget < 1:
+        raise ValueError(f"light budget must be at least 1, got {budget}")
+    if lights.count <= budget:
+        return lights
+    strength = lights.flux_w.sum(axis=1)
+    ranking = np.lexsort((np.arange(lights.count), -strength))  # ties: earlier light first
+    kept = np.sort(ranking[:budget])
+    is_kept = np.zeros(lights.count, dtype=bool)
+    is_kept[kept] = True
+    labels = lights.labels.copy()
+    moving = np.flatnonzero(~is_kept[labels])
+    kept_positions, kept_directions = lights.positions_m[kept], lights.directions[kept]
+    chunk = max(1, 2_000_000 // max(len(kept), 1))  # bounds the (texels x kept) work array
+    for start in range(0, len(moving), chunk):
+        rows = moving[start:start + chunk]
+        offset = positions_m[rows, None, :] - kept_positions[None, :, :]
+        distance2 = np.einsum("ijk,ijk->ij", offset, offset)
+        facing = normals[rows] @ kept_directions.T > 0.0
+        penalised = np.where(facing, distance2, distance2 + 1e30)
+        labels[rows] = kept[np.argmin(penalised, axis=1)]
+    remap = np.full(lights.count, -1, dtype=np.int64)
+    remap[kept] = np.arange(len(kept))
+    return aggregate(remap[labels], positions_m, normals, flux_w, area_m2)

@@ -1,8 +1,10 @@
 """Emit aggregate lights as Blender spot lights in their own collection (bpy).
 
-All or nothing: the new lights are built unlinked first; only when every one exists are the
-previous bake's lights removed and the new ones linked. The user's own lights are never
-touched: only objects tagged as generated are replaced.
+A re-bake replaces the generated lights the artist left alone. Lights the artist kept,
+moved, rotated, re-coloured or re-powered stay as they are, and so do the gaps where they
+deleted one: the scene keeps a record of every light's *source* (where it was baked from)
+so that the next bake leaves those surfaces to them (see ownership.py). Everything that can
+fail happens before the first existing light changes, so a failed bake changes nothing.
 """
 
 from __future__ import annotations
@@ -12,25 +14,37 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from mathutils import Vector
+from mathutils import Quaternion, Vector
 
 from .clustering import AggregateLights
-from .units import emitted_flux_of_spot, spot_power_and_color
+from .units import SPOT_180_POWER_PER_FLUX, emitted_flux_of_spot, spot_power_and_color
 
 COLLECTION_NAME = "Indirect Spotlights"
 SPOT_SIZE_RAD = math.pi  # 180 deg: the hemisphere in front of the surface
 SPOT_BLEND = 1.0
 
+# How far a light may drift from its baked values before it counts as edited by hand.
+_LOCATION_TOLERANCE_M = 1e-4
+_ROTATION_TOLERANCE = 1e-4  # |1 - |q_baked . q||
+_RELATIVE_TOLERANCE = 1e-4  # energy and colour
+
 
 @dataclass(frozen=True)
 class LightBatch:
-    """The lights of one sun. offset_m : how far off its surface each light sits, metres.
-    reach_m : EEVEE custom cut-off distance, metres."""
+    """The lights of one sun.
+
+    offset_m : how far off its surface each light sits, metres.
+    reach_m : EEVEE custom cut-off distance, metres.
+    intensity : bounce intensity multiplier (global x per sun) on the lights' power.
+    shadows : (k,) bool, whether each light casts shadows.
+    """
 
     sun: bpy.types.Object
     lights: AggregateLights
     offset_m: float
     reach_m: float
+    intensity: float = 1.0
+    shadows: np.ndarray | None = None
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -40,6 +54,49 @@ def is_generated(ob: bpy.types.Object) -> bool:
 def generated_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     """Every generated light object in the scene."""
     return [ob for ob in scene.objects if is_generated(ob)]
+
+
+def is_edited(ob: bpy.types.Object) -> bool:
+    """Whether the artist moved, rotated, re-coloured or re-powered a generated light."""
+    tag = ob.indirect_spotlight
+    # matrix_basis follows the transform properties at once (no depsgraph update needed)
+    # and whatever rotation mode the artist switched to.
+    basis = ob.matrix_basis
+    if (basis.to_translation() - Vector(tag.baked_location)).length > _LOCATION_TOLERANCE_M:
+        return True
+    rotation = basis.to_quaternion()
+    if abs(1.0 - abs(rotation.dot(Quaternion(tag.baked_rotation)))) > _ROTATION_TOLERANCE:
+        return True
+    energy, baked = ob.data.energy, tag.baked_energy
+    if abs(energy - baked) > _RELATIVE_TOLERANCE * max(abs(baked), 1e-12):
+        return True
+    return any(abs(a - b) > _RELATIVE_TOLERANCE for a, b in zip(ob.data.color, tag.baked_color))
+
+
+def is_protected(ob: bpy.types.Object) -> bool:
+    """Kept by a re-bake: marked "keep" or edited by hand."""
+    return ob.indirect_spotlight.keep or is_edited(ob)
+
+
+def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
+    return [ob for ob in generated_lights(scene) if is_protected(ob)]
+
+
+def owned_sources(scene: bpy.types.Scene) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Sources a re-bake leaves alone, per sun name: (positions (k, 3) m, normals (k, 3),
+    radii (k,) m) of the lights that were kept or edited, and of those the artist deleted."""
+    alive = {ob.indirect_spotlight.bake_id: ob for ob in generated_lights(scene)}
+    owned: dict[str, list] = {}
+    for source in scene.indirect_spotlights.sources:
+        ob = alive.get(source.bake_id)
+        if ob is not None and not is_protected(ob):
+            continue  # a light the artist left alone: the re-bake replaces it
+        if source.sun is None:
+            continue
+        owned.setdefault(source.sun.name, []).append(
+            (tuple(source.position_m), tuple(source.normal), source.radius_m))
+    return {sun: (np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                  np.array([r[2] for r in rows])) for sun, rows in owned.items()}
 
 
 def output_collection(scene: bpy.types.Scene) -> bpy.types.Collection:
@@ -55,10 +112,12 @@ def output_collection(scene: bpy.types.Scene) -> bpy.types.Collection:
 
 
 def remove_generated(scene: bpy.types.Scene) -> int:
-    """Delete the scene's generated lights (objects and their light data); returns how many."""
+    """Delete every generated light (objects and their light data) and forget their
+    sources: afterwards the scene is as before the first bake. Returns how many."""
     objects = generated_lights(scene)
     data = {ob.data for ob in objects if ob.data.users <= 1}
     bpy.data.batch_remove(ids=list(objects) + list(data))
+    scene.indirect_spotlights.sources.clear()
     return len(objects)
 
 
@@ -67,7 +126,8 @@ def _new_light(name: str) -> bpy.types.Object:
 
 
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
-           color, flux_w, texel_count: int, area_m2: float, reach_m: float) -> None:
+           color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
+           bake_id: int) -> None:
     """Make `ob` the spot light of one cluster (every field, so a reused light is fresh)."""
     data = ob.data
     data.spot_size = SPOT_SIZE_RAD
@@ -76,6 +136,7 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     data.color = color
     data.shadow_soft_size = 0.0
     data.show_cone = False
+    data.use_shadow = shadow
     # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
     # weak, so they get an explicit reach instead of going silently black.
     data.use_custom_distance = True
@@ -86,28 +147,41 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     ob.scale = (1.0, 1.0, 1.0)
     tag = ob.indirect_spotlight
     tag.generated = True
+    tag.keep = False
+    tag.bake_id = bake_id
     tag.sun = sun
     tag.flux_w = flux_w
     tag.texel_count = texel_count
     tag.area_m2 = area_m2
+    # What the bake set: a difference later means the artist edited the light. Read back
+    # from Blender, which stores these in single precision.
+    tag.baked_location = ob.matrix_basis.to_translation()
+    tag.baked_rotation = ob.matrix_basis.to_quaternion()
+    tag.baked_energy = data.energy
+    tag.baked_color = data.color
 
 
 def _rows(batches: list[LightBatch]) -> list[tuple]:
-    """The arguments of _apply for every light that carries flux, in batch order."""
+    """(_apply arguments without the bake id, source record) for every light with flux."""
     rows = []
     for batch in batches:
         lights = batch.lights
-        power_w, color = spot_power_and_color(lights.flux_w)
+        flux_power_w, color = spot_power_and_color(lights.flux_w)
+        power_w = flux_power_w * batch.intensity
         positions = lights.positions_m + lights.directions * batch.offset_m
-        values = (positions, lights.directions, power_w, color, lights.flux_w)
+        values = (positions, lights.directions, power_w, color, lights.flux_w, lights.radius_m)
         if not all(np.all(np.isfinite(v)) for v in values):
             raise ValueError("refusing to emit lights with NaN or infinite values")
-        for row in np.flatnonzero(power_w > 0.0):
+        shadows = batch.shadows if batch.shadows is not None else np.ones(lights.count, bool)
+        for row in np.flatnonzero(flux_power_w > 0.0):
             rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
-            rows.append((batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
-                         color[row].tolist(), lights.flux_w[row].tolist(),
-                         int(lights.texel_count[row]), float(lights.area_m2[row]),
-                         batch.reach_m))
+            light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
+                     color[row].tolist(), lights.flux_w[row].tolist(),
+                     int(lights.texel_count[row]), float(lights.area_m2[row]), batch.reach_m,
+                     bool(shadows[row]))
+            source = (batch.sun, lights.positions_m[row].tolist(),
+                      lights.directions[row].tolist(), float(lights.radius_m[row]))
+            rows.append((light, source))
     return rows
 
 
@@ -116,18 +190,23 @@ def _discard(objects: list[bpy.types.Object]) -> None:
     bpy.data.batch_remove(ids=list(objects) + data)
 
 
-def emit(scene: bpy.types.Scene, batches: list[LightBatch]) -> list[bpy.types.Object]:
-    """Replace the scene's generated lights by the batches' lights; returns the lights.
+def emit(scene: bpy.types.Scene, batches: list[LightBatch],
+         keep_edits: bool = True) -> list[bpy.types.Object]:
+    """Replace the scene's generated lights by the batches' lights; returns the new lights.
 
-    The previous bake's light objects are reused in name order (deleting and creating
+    keep_edits : lights the artist kept or edited stay, and so do the records of deleted
+        ones; False replaces every generated light and forgets all records.
+    The previous bake's free light objects are reused in name order (deleting and creating
     thousands of IDs costs seconds; updating them costs milliseconds); only the shortfall
-    is created and only the surplus deleted. Everything that can fail (values, new IDs)
-    happens before the first existing light is changed.
+    is created and only the surplus deleted.
     """
     rows = _rows(batches)
+    settings = scene.indirect_spotlights
     existing = sorted(generated_lights(scene), key=lambda ob: ob.name)
-    reusable = [ob for ob in existing if ob.data.type == "SPOT" and ob.data.users == 1]
-    reused = reusable[:len(rows)]
+    protected = [ob for ob in existing if is_protected(ob)] if keep_edits else []
+    protected_set = set(protected)
+    free = [ob for ob in existing if ob not in protected_set]
+    reused = [ob for ob in free if ob.data.type == "SPOT" and ob.data.users == 1][:len(rows)]
     created: list[bpy.types.Object] = []
     try:
         taken = set(bpy.data.objects.keys())
@@ -135,24 +214,67 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch]) -> list[bpy.types.Ob
         while len(reused) + len(created) < len(rows):
             name = f"Bounce.{index:05d}"
             index += 1
-            if name in taken:
-                continue
-            created.append(_new_light(name))
+            if name not in taken:
+                created.append(_new_light(name))
         collection = output_collection(scene)
     except BaseException:
         _discard(created)
         raise
+
+    # From here on nothing can fail: the scene changes in one go.
+    alive = {ob.indirect_spotlight.bake_id for ob in existing}
+    keep_ids = {ob.indirect_spotlight.bake_id for ob in protected}
+    kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m)
+                    for s in settings.sources
+                    if keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
+    settings.sources.clear()
+    for bake_id, sun, position, normal, radius in kept_records:
+        _add_source(settings, bake_id, sun, position, normal, radius)
     objects = reused + created
-    for ob, row in zip(objects, rows):
-        _apply(ob, *row)
+    for ob, (light, source) in zip(objects, rows):
+        bake_id = settings.next_bake_id
+        settings.next_bake_id += 1
+        _apply(ob, *light, bake_id=bake_id)
+        _add_source(settings, bake_id, *source)
     for ob in created:
         collection.objects.link(ob)
-    kept = set(reused)
-    surplus = [ob for ob in existing if ob not in kept]
+    used = set(reused)
+    surplus = [ob for ob in free if ob not in used]
     if surplus:
         data = [ob.data for ob in surplus if ob.data.users <= 1]
         bpy.data.batch_remove(ids=surplus + data)
     return objects
+
+
+def _add_source(settings, bake_id, sun, position, normal, radius) -> None:
+    record = settings.sources.add()
+    record.bake_id = bake_id
+    record.sun = sun
+    record.position_m = position
+    record.normal = normal
+    record.radius_m = radius
+
+
+def light_intensity(ob: bpy.types.Object, scene: bpy.types.Scene) -> float:
+    """The bounce-intensity factor (global x the light's sun) a generated light is under."""
+    sun = ob.indirect_spotlight.sun
+    per_sun = sun.indirect_sun.bounce_intensity if sun is not None else 1.0
+    return scene.indirect_spotlights.bounce_intensity * per_sun
+
+
+def apply_intensity(scene: bpy.types.Scene) -> int:
+    """Re-power the generated lights the artist has not taken over after an intensity change;
+    no re-bake needed. Returns how many changed."""
+    changed = 0
+    for ob in generated_lights(scene):
+        if is_protected(ob):
+            continue
+        tag = ob.indirect_spotlight
+        energy = SPOT_180_POWER_PER_FLUX * max(tag.flux_w) * light_intensity(ob, scene)
+        ob.data.energy = energy
+        tag.baked_energy = ob.data.energy
+        changed += 1
+    return changed
 
 
 def emitted_flux_w(objects: list[bpy.types.Object]) -> np.ndarray:
@@ -162,3 +284,15 @@ def emitted_flux_w(objects: list[bpy.types.Object]) -> np.ndarray:
     power = np.array([ob.data.energy for ob in objects])
     color = np.array([tuple(ob.data.color) for ob in objects])
     return emitted_flux_of_spot(power, color).sum(axis=0)
+
+
+def baked_flux_w(scene: bpy.types.Scene, objects: list[bpy.types.Object]) -> np.ndarray:
+    """The texels' flux (3,) W the given generated lights carry, read back from Blender's
+    power and colour and divided by their bounce intensity (so it compares with the RSM's
+    flux); a light at intensity 0 counts its stored flux."""
+    total = np.zeros(3)
+    for ob in objects:
+        factor = light_intensity(ob, scene)
+        total += (emitted_flux_w([ob]) / factor if factor > 0.0
+                  else np.array(ob.indirect_spotlight.flux_w))
+    return total

@@ -10,9 +10,11 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import capture, clustering, emit
+from . import capture, clustering, emit, ownership
 from .errors import BakeError
 from .matching import MatchLimits
+
+SHADOW_MODES = ("ON", "OFF", "AUTO")
 
 StageProgress = Callable[[str, float], None]
 """Called with a stage name ('capture', 'cluster', 'emit') and the fraction of the whole bake
@@ -28,6 +30,9 @@ class BakeSettings:
     resolution: int = 256
     mode: str = "thesis"
     limits: MatchLimits = field(default_factory=MatchLimits)
+    bounce_intensity: float = 1.0
+    light_budget: int = 0
+    shadows: str = "ON"
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
@@ -36,6 +41,12 @@ class BakeSettings:
             raise BakeError(f"unknown mode {self.mode!r}: use thesis or texel")
         if not 1 <= self.resolution <= 8192:
             raise BakeError(f"resolution {self.resolution} is out of range 1..8192")
+        if not (np.isfinite(self.bounce_intensity) and self.bounce_intensity >= 0.0):
+            raise BakeError(f"bounce intensity {self.bounce_intensity} must be 0 or more")
+        if self.light_budget < 0:
+            raise BakeError(f"light budget {self.light_budget} must be 0 (none) or more")
+        if self.shadows not in SHADOW_MODES:
+            raise BakeError(f"unknown shadow mode {self.shadows!r}: use ON, OFF or AUTO")
         return self
 
     def as_dict(self) -> dict:
@@ -54,6 +65,7 @@ class BakeReport:
     settings: dict
     suns: list[dict]
     blender_version: str
+    kept_lights: int = 0
 
     @property
     def flux_relative_error(self) -> float:
@@ -62,25 +74,39 @@ class BakeReport:
         return float(np.max(np.abs(lights - texels) / np.where(texels > 0, texels, 1.0)))
 
     def summary(self) -> str:
+        kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
         return (f"Baked {self.lights} lights from {self.texels} texels "
-                f"in {self.seconds['total']:.2f} s")
+                f"in {self.seconds['total']:.2f} s{kept}")
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def _report_progress(progress: StageProgress | None, stage: str, fraction: float) -> None:
-    if progress is not None:
-        progress(stage, fraction)
-
-
 def bake(context: bpy.types.Context, settings: BakeSettings,
-         progress: StageProgress | None = None) -> BakeReport:
+         progress: StageProgress | None = None, keep_edits: bool = True) -> BakeReport:
     """Capture, cluster and emit for the context's scene and view layer.
 
-    Raises BakeError (a user-facing message) or BakeCancelled; either way nothing was emitted
-    and the previous bake's lights are intact.
+    keep_edits : leave the lights the artist kept, edited or deleted as they are (a re-bake);
+        False discards them and bakes everything anew ("Re-bake all").
+    Raises BakeError (a user-facing message) or BakeCancelled (raised by progress); either
+    way nothing was emitted and the previous bake's lights are intact.
     """
+    steps = bake_steps(context, settings, keep_edits)
+    try:
+        while True:
+            stage, fraction = next(steps)
+            if progress is not None:
+                progress(stage, fraction)
+    except StopIteration as finished:
+        return finished.value
+    finally:
+        steps.close()
+
+
+def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool = True):
+    """Generator of the bake: yields (stage, fraction of the whole done) between steps and
+    returns the BakeReport. Closing it before the end cancels the bake: the lights are
+    emitted in one last step, so nothing is half-emitted."""
     started = time.perf_counter()
     settings = settings.validated()
     scene, view_layer = context.scene, context.view_layer
@@ -91,51 +117,75 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
     # Every generated light reaches across the whole level: EEVEE must not cut it off early.
     reach_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
+    owned = emit.owned_sources(scene) if keep_edits else {}
+    protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
     batches, sun_figures = [], []
     flux_texels = np.zeros(3)
     texels = 0
+    share = 0.9 / len(suns)
     for index, sun in enumerate(suns):
-        base = index / len(suns)
-        _report_progress(progress, "capture", 0.8 * base)
+        base = index * share
+        yield "capture", base
         tick = time.perf_counter()
         rsm = capture.capture(scene, view_layer, corners, sun, settings.resolution,
                               settings.engine)
+        claimed = 0
+        if sun.name in owned:
+            on_source = ownership.claimed_texels(rsm.positions_m, rsm.normals,
+                                                 *owned[sun.name], settings.limits,
+                                                 rsm.texel_size_m)
+            claimed = int(on_source.sum())
+            rsm = rsm.without(on_source)
         seconds["capture"] += time.perf_counter() - tick
-        _report_progress(progress, "cluster", 0.8 * (base + 0.4 / len(suns)))
+        yield "cluster", base + 0.3 * share
         tick = time.perf_counter()
         # Cluster relative to a local origin: float64 then keeps sub-millimetre detail
         # wherever the level sits.
         origin = rsm.positions_m.mean(axis=0) if rsm.texel_count else np.zeros(3)
-
-        def cluster_progress(fraction, base=base):
-            _report_progress(progress, "cluster", 0.8 * (base + (0.4 + 0.6 * fraction) / len(suns)))
-
-        lights = clustering.cluster(rsm.positions_m - origin, rsm.normals, rsm.flux_w,
-                                    rsm.surface_area_m2, settings.mode, settings.limits,
-                                    cluster_progress)
-        lights = clustering.AggregateLights(
-            positions_m=lights.positions_m + origin, directions=lights.directions,
-            flux_w=lights.flux_w, texel_count=lights.texel_count, area_m2=lights.area_m2,
-            labels=lights.labels)
+        local = rsm.positions_m - origin
+        steps = clustering.cluster_steps(local, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+                                         settings.mode, settings.limits)
+        while True:
+            try:
+                fraction = next(steps)
+            except StopIteration as finished:
+                lights = finished.value
+                break
+            yield "cluster", base + (0.3 + 0.6 * fraction) * share
+        if settings.light_budget:
+            budget = max(1, settings.light_budget - len(protected))
+            lights = clustering.merge_to_budget(lights, local, rsm.normals, rsm.flux_w,
+                                                rsm.surface_area_m2, budget)
+        if settings.shadows == "AUTO":
+            shadows = ownership.lights_needing_shadows(
+                lights.positions_m, lights.directions, lights.labels, local,
+                reach_m=4.0 * settings.limits.distance_m,
+                clearance_m=max(settings.limits.depth_m, rsm.texel_size_m))
+        else:
+            shadows = np.full(lights.count, settings.shadows == "ON")
         seconds["cluster"] += time.perf_counter() - tick
-        batches.append(emit.LightBatch(sun=bpy.data.objects[sun.name], lights=lights,
-                                       offset_m=rsm.texel_size_m, reach_m=reach_m))
+        batches.append(emit.LightBatch(
+            sun=bpy.data.objects[sun.name], lights=lights.shifted(origin),
+            offset_m=rsm.texel_size_m, reach_m=reach_m,
+            intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
+                            "texels_owned_by_kept_lights": claimed,
                             "texel_size_m": rsm.texel_size_m,
                             "flux_texels_w": rsm.total_flux_w.tolist()})
-    if texels == 0:
+    if texels == 0 and not protected:
         raise BakeError("nothing is lit: the sun's view holds no surface that reflects light")
 
-    _report_progress(progress, "emit", 0.9)
+    yield "emit", 0.9
     tick = time.perf_counter()
-    created = emit.emit(scene, batches)
+    created = emit.emit(scene, batches, keep_edits=keep_edits)
     seconds["emit"] = time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - started
     return BakeReport(
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
-        flux_lights_w=emit.emitted_flux_w(created).tolist(), seconds=seconds,
-        settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string)
+        flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
+        settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
+        kept_lights=len(protected))

@@ -51,6 +51,15 @@ class ReflectiveShadowMap:
     def texel_count(self) -> int:
         return len(self.positions_m)
 
+    def without(self, drop: np.ndarray) -> "ReflectiveShadowMap":
+        """The map without the texels flagged in drop (n,) bool."""
+        keep = ~drop
+        return ReflectiveShadowMap(
+            positions_m=self.positions_m[keep], normals=self.normals[keep],
+            flux_w=self.flux_w[keep], surface_area_m2=self.surface_area_m2[keep],
+            texel_size_m=self.texel_size_m, sun_direction=self.sun_direction,
+            resolution=self.resolution, sun_name=self.sun_name)
+
     @property
     def total_flux_w(self) -> np.ndarray:
         """Summed flux, shape (3,), W per RGB channel."""

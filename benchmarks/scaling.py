@@ -102,7 +102,7 @@ def blender_rows(sizes, repeat):
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     lights = AggregateLights(rng.uniform(0, 10, (count, 3)), directions,
                              rng.uniform(0.1, 1.0, (count, 3)), np.ones(count, dtype=np.int64),
-                             np.ones(count), np.zeros(0, dtype=np.int64))
+                             np.ones(count), np.zeros(0, dtype=np.int64), np.full(count, 0.5))
     batch = emit.LightBatch(bpy.data.objects["Sun"], lights, 0.01, 20.0)
     first, _, _ = timed(lambda: emit.emit(scene, [batch]))
     again, _, _ = timed(lambda: emit.emit(scene, [batch]))

@@ -7,14 +7,48 @@ import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty,
                        IntProperty, PointerProperty)
 
+from ..bake import emit
 from ..bake.matching import MatchLimits
 from ..bake.pipeline import BakeReport, BakeSettings
+from . import presets
 
 _DEFAULT_LIMITS = MatchLimits()
 
 
 def _is_sun(_self, ob: bpy.types.Object) -> bool:
     return ob.type == "LIGHT" and ob.data.type == "SUN"
+
+
+def _intensity_changed(_self, context) -> None:
+    emit.apply_intensity(context.scene)
+
+
+def _preset_changed(self, _context) -> None:
+    presets.apply(self)
+
+
+def _quality_changed(self, _context) -> None:
+    if not presets.matches(self):
+        self.preset = "CUSTOM"
+
+
+class IndirectSpotlightsSource(bpy.types.PropertyGroup):
+    """Where one generated light was baked from (kept after the light is edited or deleted)."""
+
+    bake_id: IntProperty()
+    sun: PointerProperty(type=bpy.types.Object)
+    position_m: FloatVectorProperty(size=3, subtype="TRANSLATION", unit="LENGTH")
+    normal: FloatVectorProperty(size=3, subtype="DIRECTION")
+    radius_m: FloatProperty(unit="LENGTH")
+
+
+class IndirectSpotlightsSun(bpy.types.PropertyGroup):
+    """Per-sun bounce control, on sun lamps."""
+
+    bounce_intensity: FloatProperty(
+        name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0, update=_intensity_changed,
+        description="Multiplies the power of this sun's generated bounce lights (as Unreal's "
+                    "IndirectLightingIntensity, Unity's bounceIntensity); no re-bake needed")
 
 
 class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
@@ -30,7 +64,11 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         default="CYCLES")
     resolution: IntProperty(
         name="Resolution", default=256, min=8, max=8192, soft_max=2048,
+        update=_quality_changed,
         description="Texels along the longer side of the sun's reflective shadow map")
+    preset: EnumProperty(
+        name="Preset", items=presets.ITEMS, default="MEDIUM", update=_preset_changed,
+        description="Resolution and matching limits together; Custom leaves them to you")
     mode: EnumProperty(
         name="Mode",
         items=[("thesis", "Clustered", "Cluster texels into few lights (Orsvärn 2014)"),
@@ -38,20 +76,41 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         default="thesis")
     distance_m: FloatProperty(
         name="Distance", default=_DEFAULT_LIMITS.distance_m, min=1e-6, unit="LENGTH",
+        update=_quality_changed,
         description="Texels farther apart than this never share a light (metres)")
     direction: FloatProperty(
         name="Direction", default=_DEFAULT_LIMITS.direction, min=1e-6, max=2.0,
+        update=_quality_changed,
         description="Largest 1 - cos(angle) between normals that share a light")
     color: FloatProperty(
         name="Colour", default=_DEFAULT_LIMITS.color, min=1e-6, max=2.0,
+        update=_quality_changed,
         description="Largest distance between normalised RGB colours that share a light")
     depth_m: FloatProperty(
         name="Plane Depth", default=_DEFAULT_LIMITS.depth_m, min=1e-6, unit="LENGTH",
+        update=_quality_changed,
         description="Largest offset along the normal between texels that share a light "
                     "(metres); keeps surfaces in front of each other apart")
+    bounce_intensity: FloatProperty(
+        name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0, update=_intensity_changed,
+        description="Multiplies the power of every generated light (Godot's "
+                    "light_indirect_energy); updates the lights without a re-bake")
+    light_budget: IntProperty(
+        name="Light Budget", default=0, min=0, soft_max=4096,
+        description="Most generated lights in the scene (kept lights count); 0 for no limit. "
+                    "The weakest clusters merge into their neighbours, keeping the energy")
+    shadows: EnumProperty(
+        name="Shadows",
+        items=[("ON", "On", "Every generated light casts shadows"),
+               ("OFF", "Off", "No generated light casts shadows: fastest, light leaks"),
+               ("AUTO", "Automatic", "Shadows only for lights with lit geometry in front "
+                                     "of them that could block their light")],
+        default="ON")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="Collection that holds the generated lights")
+    sources: bpy.props.CollectionProperty(type=IndirectSpotlightsSource)
+    next_bake_id: IntProperty(default=1)
     last_lights: IntProperty(name="Lights", default=0)
     last_texels: IntProperty(name="Texels", default=0)
     last_seconds: FloatProperty(name="Seconds", default=0.0, unit="TIME_ABSOLUTE")
@@ -64,7 +123,9 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
             sun_name=self.sun.name if self.sun else "", engine=self.engine,
             resolution=self.resolution, mode=self.mode,
             limits=MatchLimits(distance_m=self.distance_m, direction=self.direction,
-                               color=self.color, depth_m=self.depth_m))
+                               color=self.color, depth_m=self.depth_m),
+            bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
+            shadows=self.shadows)
 
     def store_report(self, report: BakeReport) -> None:
         self.last_lights = report.lights
@@ -77,6 +138,14 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
     """Marks a light as generated and keeps the data it was baked from."""
 
     generated: BoolProperty(name="Generated", default=False)
+    keep: BoolProperty(
+        name="Keep", default=False,
+        description="Keep this light as it is through re-bakes (edited lights are kept too)")
+    bake_id: IntProperty(name="Bake ID", default=0)
+    baked_location: FloatVectorProperty(size=3)
+    baked_rotation: FloatVectorProperty(size=4, default=(1.0, 0.0, 0.0, 0.0))
+    baked_energy: FloatProperty()
+    baked_color: FloatVectorProperty(size=3)
     sun: PointerProperty(name="Sun", type=bpy.types.Object,
                          description="The sun whose bounce this light carries")
     flux_w: FloatVectorProperty(name="Flux", size=3, subtype="COLOR", soft_max=1.0,
@@ -86,7 +155,8 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
                            description="Surface area the light's texels cover, m²")
 
 
-classes = (IndirectSpotlightsSettings, IndirectSpotlightTag)
+classes = (IndirectSpotlightsSource, IndirectSpotlightsSun, IndirectSpotlightsSettings,
+           IndirectSpotlightTag)
 
 
 def register() -> None:
@@ -94,9 +164,11 @@ def register() -> None:
         bpy.utils.register_class(cls)
     bpy.types.Scene.indirect_spotlights = PointerProperty(type=IndirectSpotlightsSettings)
     bpy.types.Object.indirect_spotlight = PointerProperty(type=IndirectSpotlightTag)
+    bpy.types.Object.indirect_sun = PointerProperty(type=IndirectSpotlightsSun)
 
 
 def unregister() -> None:
+    del bpy.types.Object.indirect_sun
     del bpy.types.Object.indirect_spotlight
     del bpy.types.Scene.indirect_spotlights
     for cls in reversed(classes):

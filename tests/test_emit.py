@@ -22,7 +22,8 @@ def _lights(count=2):
         flux_w=np.array([[2.0, 1.0, 0.5], [0.1, 0.3, 0.2], [1.0, 1.0, 1.0]])[:count],
         texel_count=np.array([10, 3, 1])[:count],
         area_m2=np.array([0.5, 0.25, 0.01])[:count],
-        labels=np.zeros(0, dtype=np.int64))
+        labels=np.zeros(0, dtype=np.int64),
+        radius_m=np.array([0.4, 0.3, 0.05])[:count])
 
 
 def _batch(scene, lights, offset=0.01, reach=25.0):
@@ -77,7 +78,8 @@ def test_failed_emit_keeps_the_previous_bake(empty_scene):
     broken = _lights(3)
     # texel_count one row short: building fails at the third light, after two were made.
     broken = AggregateLights(broken.positions_m, broken.directions, broken.flux_w,
-                             broken.texel_count[:2], broken.area_m2, broken.labels)
+                             broken.texel_count[:2], broken.area_m2, broken.labels,
+                             broken.radius_m)
     with pytest.raises(IndexError):
         emit.emit(empty_scene, [_batch(empty_scene, broken)])
     assert sorted(ob.name for ob in emit.generated_lights(empty_scene)) == before

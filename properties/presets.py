@@ -1,0 +1,48 @@
+"""Bake quality presets: resolution and matching limits together.
+
+The typical figures shown with each preset are measurements, reproduced by
+`.venv/bin/python benchmarks/presets.py` (see README "Presets"): bake time of the Cornell box
+and light count of the 12 m procedural level on the reference machine (2 CPU cores).
+"""
+
+from __future__ import annotations
+
+PRESETS = {
+    # name: (resolution, distance_m, direction, color, depth_m)
+    "DRAFT": (128, 1.5, 0.15, 0.15, 0.15),
+    "MEDIUM": (256, 1.0, 0.1, 0.1, 0.1),  # the thesis's limits
+    "HIGH": (512, 0.5, 0.05, 0.05, 0.05),
+}
+
+# Measured with benchmarks/presets.py (bpy 4.5, 2 cores); see the README's table.
+TYPICAL = {
+    "DRAFT": "~0.05 s, ~70 lights per 12 m level",
+    "MEDIUM": "~0.15 s, ~160 lights per 12 m level",
+    "HIGH": "~0.6 s, ~600 lights per 12 m level",
+}
+
+ITEMS = [
+    ("DRAFT", "Draft", f"128 texels, loose limits: {TYPICAL['DRAFT']}"),
+    ("MEDIUM", "Medium", f"256 texels, the thesis's limits: {TYPICAL['MEDIUM']}"),
+    ("HIGH", "High", f"512 texels, tight limits: {TYPICAL['HIGH']}"),
+    ("CUSTOM", "Custom", "Your own resolution and matching limits"),
+]
+
+_FIELDS = ("resolution", "distance_m", "direction", "color", "depth_m")
+
+
+def apply(settings) -> None:
+    """Set the settings' resolution and limits from their preset (Custom changes nothing)."""
+    values = PRESETS.get(settings.preset)
+    if values is None:
+        return
+    for name, value in zip(_FIELDS, values):
+        if abs(getattr(settings, name) - value) > 1e-6:
+            setattr(settings, name, value)
+
+
+def matches(settings) -> bool:
+    """Whether the settings still hold their preset's values."""
+    values = PRESETS.get(settings.preset)
+    return values is None or all(abs(getattr(settings, name) - value) <= 1e-6
+                                 for name, value in zip(_FIELDS, values))
