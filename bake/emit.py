@@ -82,21 +82,20 @@ def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     return [ob for ob in generated_lights(scene) if is_protected(ob)]
 
 
-def owned_sources(scene: bpy.types.Scene) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Sources a re-bake leaves alone, per sun name: (positions (k, 3) m, normals (k, 3),
-    radii (k,) m) of the lights that were kept or edited, and of those the artist deleted."""
+def previous_sources(scene: bpy.types.Scene) -> dict[str, tuple]:
+    """The previous bake's sources per sun name: (positions (k, 3) m, normals (k, 3),
+    radii (k,) m, owned (k,) bool). Owned: the light was kept, edited or deleted."""
     alive = {ob.indirect_spotlight.bake_id: ob for ob in generated_lights(scene)}
-    owned: dict[str, list] = {}
+    rows: dict[str, list] = {}
     for source in scene.indirect_spotlights.sources:
-        ob = alive.get(source.bake_id)
-        if ob is not None and not is_protected(ob):
-            continue  # a light the artist left alone: the re-bake replaces it
         if source.sun is None:
             continue
-        owned.setdefault(source.sun.name, []).append(
-            (tuple(source.position_m), tuple(source.normal), source.radius_m))
-    return {sun: (np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
-                  np.array([r[2] for r in rows])) for sun, rows in owned.items()}
+        ob = alive.get(source.bake_id)
+        owned = ob is None or is_protected(ob)
+        rows.setdefault(source.sun.name, []).append(
+            (tuple(source.position_m), tuple(source.normal), source.radius_m, owned))
+    return {sun: tuple(np.array([row[i] for row in found]) for i in range(4))
+            for sun, found in rows.items()}
 
 
 def output_collection(scene: bpy.types.Scene) -> bpy.types.Collection:

@@ -1,9 +1,9 @@
 """Which texels a re-bake leaves alone, and which lights need shadows. Pure NumPy, no bpy.
 
 A generated light the artist kept (marked, moved, re-coloured, re-powered) or deleted owns
-the surface it was baked from: its *source*, a disc of the cluster's radius around the
-cluster's mean position, facing the cluster's direction. A re-bake drops the new texels
-that fall on a source, so a kept light is never doubled and a deleted one stays deleted.
+the surface it was baked from: its *source*, the texels nearest to the cluster's mean
+position on the cluster's plane. A re-bake drops the new texels that fall on an owned
+source, so a kept light is never doubled and a deleted one stays deleted.
 The source is where the light was baked from, not where the light stands now: an artist
 who moves a kept light across the room has moved that bounce on purpose, and the re-bake
 does not put it back.
@@ -18,30 +18,40 @@ from .spatial import CellIndex
 
 
 def claimed_texels(positions_m: np.ndarray, normals: np.ndarray, source_positions_m: np.ndarray,
-                   source_normals: np.ndarray, source_radius_m: np.ndarray,
+                   source_normals: np.ndarray, source_radius_m: np.ndarray, owned: np.ndarray,
                    limits: MatchLimits, texel_size_m: float) -> np.ndarray:
-    """Mask (n,) bool of the texels that lie on any source.
+    """Mask (n,) bool of the texels whose source is owned by a kept or deleted light.
 
-    positions_m, normals : (n, 3) texels (metres, unit). source_* : (k, 3), (k, 3), (k,).
-    A texel is on a source when it is within the source's radius plus one texel of its
-    centre, within the plane-depth limit of its plane and within the direction limit of its
-    normal: the same surface the cluster was made of.
+    positions_m, normals : (n, 3) texels (metres, unit). source_* : (k, 3), (k, 3), (k,) for
+    every light of the previous bake; owned : (k,) bool, the ones the re-bake must leave.
+    As in the thesis's aggregation, a texel belongs to the closest source that matches it:
+    within the source's radius plus one texel, within the plane-depth limit of its plane and
+    the direction limit of its normal. So the previous clusters are recovered texel by
+    texel, and a kept light's neighbours keep their own texels.
     """
     n = len(positions_m)
-    claimed = np.zeros(n, dtype=bool)
-    if n == 0 or len(source_positions_m) == 0:
-        return claimed
+    if n == 0 or len(source_positions_m) == 0 or not np.any(owned):
+        return np.zeros(n, dtype=bool)
     reach = np.asarray(source_radius_m, dtype=np.float64) + texel_size_m
     index = CellIndex(positions_m, max(float(reach.max()), texel_size_m))
     ordered_positions = positions_m[index.order]
     ordered_normals = normals[index.order]
-    for centre, normal, radius in zip(source_positions_m, source_normals, reach):
+    best_distance2 = np.full(n, np.inf)  # sorted order
+    best_source = np.full(n, -1, dtype=np.int64)
+    for source, (centre, normal, radius) in enumerate(zip(source_positions_m, source_normals,
+                                                          reach)):
         for start, stop in index.slices_near(centre, float(radius)):
             offset = ordered_positions[start:stop] - centre
-            on = ((np.einsum("ij,ij->i", offset, offset) <= radius * radius)
-                  & (np.abs(offset @ normal) < limits.depth_m)
-                  & (1.0 - ordered_normals[start:stop] @ normal < limits.direction))
-            claimed[index.order[start:stop][on]] = True
+            distance2 = np.einsum("ij,ij->i", offset, offset)
+            closer = ((distance2 <= radius * radius)
+                      & (np.abs(offset @ normal) < limits.depth_m)
+                      & (1.0 - ordered_normals[start:stop] @ normal < limits.direction)
+                      & (distance2 < best_distance2[start:stop]))
+            best_distance2[start:stop][closer] = distance2[closer]
+            best_source[start:stop][closer] = source
+    claimed = np.zeros(n, dtype=bool)
+    found = best_source >= 0
+    claimed[index.order[found]] = np.asarray(owned, dtype=bool)[best_source[found]]
     return claimed
 
 

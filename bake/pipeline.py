@@ -117,7 +117,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
     # Every generated light reaches across the whole level: EEVEE must not cut it off early.
     reach_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
-    owned = emit.owned_sources(scene) if keep_edits else {}
+    previous = emit.previous_sources(scene) if keep_edits else {}
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
@@ -132,9 +132,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         rsm = capture.capture(scene, view_layer, corners, sun, settings.resolution,
                               settings.engine)
         claimed = 0
-        if sun.name in owned:
+        if sun.name in previous:
             on_source = ownership.claimed_texels(rsm.positions_m, rsm.normals,
-                                                 *owned[sun.name], settings.limits,
+                                                 *previous[sun.name], settings.limits,
                                                  rsm.texel_size_m)
             claimed = int(on_source.sum())
             rsm = rsm.without(on_source)

@@ -41,6 +41,15 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--mode", choices=("thesis", "texel"), default="thesis")
     bake.add_argument("--sun", default="", help="bake only this sun (object name)")
     bake.add_argument("--scene", default="", help="scene to bake (default: the active one)")
+    bake.add_argument("--intensity", type=float, default=None,
+                      help="bounce intensity multiplier (default: the scene's setting)")
+    bake.add_argument("--budget", type=int, default=None,
+                      help="most generated lights, 0 for no limit (default: the scene's)")
+    bake.add_argument("--shadows", choices=("on", "off", "auto"), default=None,
+                      help="shadows of the generated lights (default: the scene's setting)")
+    bake.add_argument("--rebake-all", action="store_true",
+                      help="discard hand edits to generated lights and bring back deleted ones")
+    bake.add_argument("--quiet", action="store_true", help="print errors only")
     for name, default, unit in (("distance", 1.0, "m"), ("direction", 0.1, ""),
                                 ("color", 0.1, ""), ("depth", 0.1, "m")):
         bake.add_argument(f"--{name}", type=float, default=default,
@@ -93,23 +102,32 @@ def _bake_command(args, open_file: bool) -> int:
         folder = os.path.dirname(os.path.abspath(path))
         if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
             raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
-    try:
-        settings = BakeSettings(
-            sun_name=args.sun, engine=args.engine.upper(), resolution=args.resolution,
-            mode=args.mode, limits=MatchLimits(args.distance, args.direction, args.color,
-                                               args.depth)).validated()
-    except (ValueError, BakeError) as error:
-        raise _CommandError(str(error), EXIT_USAGE) from error
-
     scene = bpy.context.scene
     if args.scene:
         scene = bpy.data.scenes.get(args.scene)
         if scene is None:
             raise _CommandError(f"no scene named '{args.scene}'", EXIT_USAGE)
+    stored = scene.indirect_spotlights
+    try:
+        settings = BakeSettings(
+            sun_name=args.sun, engine=args.engine.upper(), resolution=args.resolution,
+            mode=args.mode, limits=MatchLimits(args.distance, args.direction, args.color,
+                                               args.depth),
+            bounce_intensity=stored.bounce_intensity if args.intensity is None
+            else args.intensity,
+            light_budget=stored.light_budget if args.budget is None else args.budget,
+            shadows=stored.shadows if args.shadows is None else args.shadows.upper(),
+        ).validated()
+    except (ValueError, BakeError) as error:
+        raise _CommandError(str(error), EXIT_USAGE) from error
+
     view_layer = bpy.context.view_layer if scene == bpy.context.scene else scene.view_layers[0]
     try:
         with bpy.context.temp_override(scene=scene, view_layer=view_layer):
-            report = bake(bpy.context, settings, _progress_printer())
+            report = bake(bpy.context, settings, None if args.quiet else _progress_printer(),
+                          keep_edits=not args.rebake_all)
+        # The scene remembers the intensity its lights were made with, for later changes.
+        stored.bounce_intensity = settings.bounce_intensity
         scene.indirect_spotlights.store_report(report)
     except BakeError as error:
         raise _CommandError(str(error), EXIT_BAKE_FAILED) from error
@@ -120,7 +138,8 @@ def _bake_command(args, open_file: bool) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as stream:
             json.dump(report.as_dict() | {"output": output}, stream, indent=2)
-    print(report.summary(), file=sys.stderr)
+    if not args.quiet:
+        print(f"indirect_spotlights: {report.summary()}; wrote {output}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -140,12 +159,14 @@ def _open(path: str) -> None:
 
 
 def _progress_printer():
-    last = {"stage": None}
+    """A progress line on stderr at each new stage and every further 10% of the bake."""
+    last = {"stage": None, "tenth": -1}
 
     def progress(stage: str, fraction: float) -> None:
-        if stage != last["stage"]:
-            last["stage"] = stage
-            print(f"indirect_spotlights: {stage} ({fraction:.0%})", file=sys.stderr)
+        tenth = int(fraction * 10)
+        if stage != last["stage"] or tenth > last["tenth"]:
+            last["stage"], last["tenth"] = stage, tenth
+            print(f"indirect_spotlights: {stage} {fraction:.0%}", file=sys.stderr)
     return progress
 
 

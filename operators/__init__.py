@@ -1,6 +1,9 @@
-"""Operators: thin wrappers that call the bake pipeline."""
+"""Operators: thin wrappers that call the bake pipeline and the emit helpers."""
 
-from .bake import INDIRECT_SPOTLIGHTS_OT_bake
-from .clear import INDIRECT_SPOTLIGHTS_OT_clear
+from .bake import INDIRECT_SPOTLIGHTS_OT_bake, INDIRECT_SPOTLIGHTS_OT_rebake_all
+from .lights import (INDIRECT_SPOTLIGHTS_OT_clear, INDIRECT_SPOTLIGHTS_OT_select,
+                     INDIRECT_SPOTLIGHTS_OT_show)
 
-classes = (INDIRECT_SPOTLIGHTS_OT_bake, INDIRECT_SPOTLIGHTS_OT_clear)
+classes = (INDIRECT_SPOTLIGHTS_OT_bake, INDIRECT_SPOTLIGHTS_OT_rebake_all,
+           INDIRECT_SPOTLIGHTS_OT_clear, INDIRECT_SPOTLIGHTS_OT_select,
+           INDIRECT_SPOTLIGHTS_OT_show)

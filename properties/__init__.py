@@ -19,8 +19,13 @@ def _is_sun(_self, ob: bpy.types.Object) -> bool:
     return ob.type == "LIGHT" and ob.data.type == "SUN"
 
 
-def _intensity_changed(_self, context) -> None:
-    emit.apply_intensity(context.scene)
+def _intensity_changed(self, _context) -> None:
+    emit.apply_intensity(self.id_data)  # the scene that owns these settings
+
+
+def _sun_intensity_changed(_self, _context) -> None:
+    for scene in bpy.data.scenes:  # a sun can light several scenes
+        emit.apply_intensity(scene)
 
 
 def _preset_changed(self, _context) -> None:
@@ -46,7 +51,8 @@ class IndirectSpotlightsSun(bpy.types.PropertyGroup):
     """Per-sun bounce control, on sun lamps."""
 
     bounce_intensity: FloatProperty(
-        name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0, update=_intensity_changed,
+        name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0,
+        update=_sun_intensity_changed,
         description="Multiplies the power of this sun's generated bounce lights (as Unreal's "
                     "IndirectLightingIntensity, Unity's bounceIntensity); no re-bake needed")
 

@@ -29,20 +29,28 @@ ITEMS = [
 ]
 
 _FIELDS = ("resolution", "distance_m", "direction", "color", "depth_m")
+_applying = False  # while a preset writes its fields, their updates must not switch to Custom
 
 
 def apply(settings) -> None:
     """Set the settings' resolution and limits from their preset (Custom changes nothing)."""
+    global _applying
     values = PRESETS.get(settings.preset)
     if values is None:
         return
-    for name, value in zip(_FIELDS, values):
-        if abs(getattr(settings, name) - value) > 1e-6:
-            setattr(settings, name, value)
+    _applying = True
+    try:
+        for name, value in zip(_FIELDS, values):
+            if abs(getattr(settings, name) - value) > 1e-6:
+                setattr(settings, name, value)
+    finally:
+        _applying = False
 
 
 def matches(settings) -> bool:
-    """Whether the settings still hold their preset's values."""
+    """Whether the settings still hold their preset's values (always, while one applies)."""
+    if _applying:
+        return True
     values = PRESETS.get(settings.preset)
     return values is None or all(abs(getattr(settings, name) - value) <= 1e-6
                                  for name, value in zip(_FIELDS, values))

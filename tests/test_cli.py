@@ -114,3 +114,19 @@ def test_unwritable_output_paths(cornell_file, tmp_path):
         args = ["bake", "--output", output] + (["--json", json_path] if json_path else [])
         assert cli.execute_cli(args) == 2
         assert not os.path.exists(output)
+
+
+def test_progress_lines_and_quiet(cornell_file, tmp_path, capsys):
+    output = str(tmp_path / "baked.blend")
+    assert cli.execute_cli(["bake", "--output", output, "--resolution", "64"]) == 0
+    lines = capsys.readouterr().err.splitlines()
+    stages = [line.split()[1] for line in lines if line.startswith("indirect_spotlights: ")]
+    assert {"capture", "cluster", "emit"} <= set(stages)
+    assert lines[-1].startswith("indirect_spotlights: Baked")
+    assert cli.execute_cli(["bake", "--output", output, "--resolution", "64", "--quiet",
+                            "--budget", "5", "--shadows", "off", "--intensity", "2"]) == 0
+    assert capsys.readouterr().err == ""
+    bpy.ops.wm.open_mainfile(filepath=output)
+    lights = [ob for ob in bpy.context.scene.objects if ob.indirect_spotlight.generated]
+    assert len(lights) == 5 and not any(ob.data.use_shadow for ob in lights)
+    assert bpy.context.scene.indirect_spotlights.bounce_intensity == 2.0

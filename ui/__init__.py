@@ -1,5 +1,5 @@
-"""The N-panel in the 3D viewport's sidebar, tab "Indirect"."""
+"""The N-panel in the 3D viewport's sidebar (tab "Indirect") and the light panels."""
 
-from .panel import VIEW3D_PT_indirect_spotlights
+from .panel import DATA_PT_indirect_spotlight, DATA_PT_indirect_sun, VIEW3D_PT_indirect_spotlights
 
-classes = (VIEW3D_PT_indirect_spotlights,)
+classes = (VIEW3D_PT_indirect_spotlights, DATA_PT_indirect_spotlight, DATA_PT_indirect_sun)

@@ -1,8 +1,32 @@
-"""Sidebar panel: settings, the bake button and the last bake's figures."""
+"""Sidebar panel (tab "Indirect"), and the source data on a generated light's own panel."""
 
 from __future__ import annotations
 
 import bpy
+
+from ..bake.emit import generated_lights, is_edited
+from ..properties.presets import TYPICAL
+
+EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)
+
+
+def _warnings(context) -> list[str]:
+    scene = context.scene
+    settings = scene.indirect_spotlights
+    found = []
+    lights = generated_lights(scene)
+    if len(lights) > EEVEE_VISIBLE_LIGHTS:
+        found.append(f"{len(lights)} lights: EEVEE shows at most {EEVEE_VISIBLE_LIGHTS}")
+    suns = [settings.sun] if settings.sun else [
+        ob for ob in scene.objects if ob.type == "LIGHT" and ob.data.type == "SUN"]
+    for sun in suns:
+        if sun.matrix_world.col[2][2] < 0.0:  # local +Z points down: light travels up
+            found.append(f"Sun '{sun.name}' is below the horizon")
+    uncut = [ob for ob in lights if not ob.data.use_custom_distance]
+    if uncut and scene.eevee.light_threshold > 0.0:
+        found.append(f"{len(uncut)} lights lost their custom distance: EEVEE's light "
+                     f"threshold may black them out")
+    return found
 
 
 class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
@@ -20,6 +44,9 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
         column = layout.column()
         column.prop(settings, "sun")
         column.prop(settings, "engine")
+        column.prop(settings, "preset")
+        if settings.preset in TYPICAL:
+            column.label(text=f"Typical: {TYPICAL[settings.preset]}", icon="TIME")
         column.prop(settings, "resolution")
         column.prop(settings, "mode")
 
@@ -30,15 +57,75 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
         limits.prop(settings, "color")
         limits.prop(settings, "depth_m")
 
+        controls = layout.column()
+        controls.prop(settings, "bounce_intensity")
+        controls.prop(settings, "light_budget")
+        controls.prop(settings, "shadows")
+
         layout.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
-        row = layout.row()
+        row = layout.row(align=True)
+        row.operator("indirect_spotlights.rebake_all", icon="FILE_REFRESH")
         row.operator("indirect_spotlights.clear", icon="TRASH")
+        row = layout.row(align=True)
+        row.operator("indirect_spotlights.select", text="Select", icon="RESTRICT_SELECT_OFF")
+        row.operator("indirect_spotlights.show", text="Show", icon="HIDE_OFF").show = True
+        row.operator("indirect_spotlights.show", text="Hide", icon="HIDE_ON").show = False
 
         box = layout.box()
-        count = len(settings.collection.all_objects) if settings.collection else 0
         if settings.last_texels:
             box.label(text=f"Last bake: {settings.last_lights} lights from "
                            f"{settings.last_texels} texels")
             box.label(text=f"{settings.last_seconds:.2f} s, flux error "
                            f"{settings.last_flux_error:.1e}")
-        box.label(text=f"{count} objects in the generated-light collection")
+        lights = generated_lights(context.scene)
+        kept = sum(1 for ob in lights if ob.indirect_spotlight.keep or is_edited(ob))
+        box.label(text=f"{len(lights)} generated lights, {kept} kept or edited")
+        for warning in _warnings(context):
+            box.label(text=warning, icon="ERROR")
+
+
+class DATA_PT_indirect_spotlight(bpy.types.Panel):
+    """On a generated light's Light properties: where it came from, and Keep."""
+
+    bl_label = "Indirect Spotlight"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.object
+        return ob is not None and ob.type == "LIGHT" and ob.indirect_spotlight.generated
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        ob = context.object
+        tag = ob.indirect_spotlight
+        layout.prop(tag, "keep")
+        if is_edited(ob):
+            layout.label(text="Edited by hand: re-bakes keep it", icon="GREASEPENCIL")
+        column = layout.column()
+        column.enabled = False
+        column.prop(tag, "sun")
+        column.prop(tag, "flux_w")
+        column.prop(tag, "texel_count")
+        column.prop(tag, "area_m2")
+
+
+class DATA_PT_indirect_sun(bpy.types.Panel):
+    """On a sun's Light properties: its bounce intensity."""
+
+    bl_label = "Indirect Spotlights"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.object
+        return ob is not None and ob.type == "LIGHT" and ob.data.type == "SUN"
+
+    def draw(self, context):
+        self.layout.use_property_split = True
+        self.layout.prop(context.object.indirect_sun, "bounce_intensity")

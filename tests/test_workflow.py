@@ -1,0 +1,180 @@
+"""The artist's workflow through real operators on the Cornell box (CC BY 3.0, Williams
+College; see demo/cornell_box/copyright.txt): bake, edit a few lights, re-bake, tune."""
+
+from __future__ import annotations
+
+import types
+
+import bpy
+import numpy as np
+import pytest
+
+import builders
+from indirect_spotlights.bake import emit
+from indirect_spotlights.bake.pipeline import bake, bake_steps
+from indirect_spotlights.demo import cornell_box
+from indirect_spotlights.operators.bake import INDIRECT_SPOTLIGHTS_OT_bake
+
+
+@pytest.fixture
+def baked(addon):
+    scene = cornell_box.build()
+    assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
+    return scene
+
+
+def _lights(scene):
+    return sorted(emit.generated_lights(scene), key=lambda ob: ob.name)
+
+
+def _flux(lights):
+    return np.sum([np.array(ob.indirect_spotlight.flux_w) for ob in lights], axis=0)
+
+
+def test_hand_edits_and_keep_survive_a_rebake(baked):
+    lights = _lights(baked)
+    total_before = _flux(lights)
+    moved, rotated, recoloured, repowered, marked = lights[:5]
+    moved.location.x += 0.3
+    rotated.rotation_quaternion = (0.9, 0.1, 0.0, 0.0)
+    recoloured.data.color = (0.2, 0.3, 1.0)
+    repowered.data.energy *= 3.0
+    marked.indirect_spotlight.keep = True
+    assert [emit.is_edited(ob) for ob in lights[:5]] == [True, True, True, True, False]
+    assert not any(emit.is_edited(ob) for ob in lights[5:])
+    edits = {ob.name: (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
+                       ob.data.energy) for ob in lights[:5]}
+
+    assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
+    for name, values in edits.items():
+        ob = baked.objects[name]
+        assert (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
+                ob.data.energy) == values
+    # No doubling: the kept lights' texels were not emitted again, so the kept flux and the
+    # new flux add up to the full bake's (to the few per cent by which the previous clusters
+    # are recovered from their sources).
+    after = _lights(baked)
+    np.testing.assert_allclose(_flux(after), total_before, rtol=0.05)
+    assert baked.indirect_spotlights.last_texels < 42418
+
+
+def test_deleted_light_stays_deleted_until_rebake_all(baked):
+    lights = _lights(baked)
+    count, total_before = len(lights), _flux(lights)
+    victim = lights[7]
+    source = np.array(victim.matrix_world.translation)
+    victim_flux = np.array(victim.indirect_spotlight.flux_w)
+    bpy.data.batch_remove(ids=[victim, victim.data])
+
+    assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
+    after = _lights(baked)
+    nearest = min(np.linalg.norm(np.array(ob.matrix_world.translation) - source) for ob in after)
+    assert nearest > 0.05  # nothing was put back where the artist deleted
+    np.testing.assert_allclose(_flux(after) + victim_flux, total_before, rtol=0.05)
+
+    assert bpy.ops.indirect_spotlights.rebake_all() == {"FINISHED"}
+    fresh = _lights(baked)
+    assert len(fresh) == count and not any(emit.is_protected(ob) for ob in fresh)
+    np.testing.assert_allclose(_flux(fresh), total_before, rtol=1e-6)
+
+
+def test_intensity_updates_lights_without_a_rebake(baked):
+    settings = baked.indirect_spotlights
+    lights = _lights(baked)
+    lights[0].data.energy = 123.0  # taken over by the artist: intensity leaves it alone
+    energies = [ob.data.energy for ob in lights]
+    last = settings.last_seconds
+    settings.bounce_intensity = 2.0
+    np.testing.assert_allclose([ob.data.energy for ob in lights[1:]],
+                               np.array(energies[1:]) * 2.0, rtol=1e-6)
+    assert lights[0].data.energy == 123.0
+    baked.objects["Sun"].indirect_sun.bounce_intensity = 0.5
+    np.testing.assert_allclose([ob.data.energy for ob in lights[1:]], energies[1:], rtol=1e-6)
+    assert not any(emit.is_edited(ob) for ob in lights[1:])
+    assert settings.last_seconds == last  # no bake ran
+    # A re-bake at that intensity carries the texels' flux times the intensity.
+    report = bake(bpy.context, settings.to_bake_settings())
+    np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
+
+
+def test_light_budget_conserves_flux(addon):
+    scene = cornell_box.build()
+    settings = scene.indirect_spotlights
+    settings.light_budget = 10
+    report = bake(bpy.context, settings.to_bake_settings())
+    assert report.lights == 10
+    np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["ON", "OFF"])
+def test_shadow_modes_on_and_off(addon, mode):
+    scene = cornell_box.build()
+    scene.indirect_spotlights.shadows = mode
+    bpy.ops.indirect_spotlights.bake()
+    assert {ob.data.use_shadow for ob in emit.generated_lights(scene)} == {mode == "ON"}
+
+
+def test_automatic_shadows_only_where_something_is_in_front(empty_scene):
+    builders.plane(empty_scene, size=12.0)
+    block = builders.plane(empty_scene, name="Shelf", size=2.0, location=(3.0, 3.0, 1.5))
+    block.rotation_euler = (0.2, 0.0, 0.0)
+    builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
+    empty_scene.indirect_spotlights.shadows = "AUTO"
+    bpy.ops.indirect_spotlights.bake()
+    lights = emit.generated_lights(empty_scene)
+    shadowed = [ob for ob in lights if ob.data.use_shadow]
+    assert 0 < len(shadowed) < len(lights)
+    for ob in shadowed:  # only lights near the shelf have anything in front of them
+        assert np.linalg.norm(np.array(ob.location)[:2] - (3.0, 3.0)) < 6.0
+
+
+def test_cancel_midway_changes_nothing(baked):
+    before = [(ob.name, ob.data.energy) for ob in _lights(baked)]
+    objects = len(bpy.data.objects)
+    baked.indirect_spotlights.resolution = 128
+    steps = bake_steps(bpy.context, baked.indirect_spotlights.to_bake_settings())
+    while next(steps)[0] != "cluster":
+        pass
+    steps.close()
+    assert [(ob.name, ob.data.energy) for ob in _lights(baked)] == before
+    assert len(bpy.data.objects) == objects
+
+
+def test_modal_operator_steps_and_esc(baked):
+    """The modal operator's own modal(): timer events advance the bake, Esc cancels it."""
+    before = [(ob.name, ob.data.energy) for ob in _lights(baked)]
+    messages = []
+    operator = types.SimpleNamespace(
+        keep_edits=True, _timer=None,
+        _steps=bake_steps(bpy.context, baked.indirect_spotlights.to_bake_settings()),
+        report=lambda kind, text: messages.append((kind, text)))
+    operator._stop = lambda context: INDIRECT_SPOTLIGHTS_OT_bake._stop(operator, context)
+    timer, esc = types.SimpleNamespace(type="TIMER"), types.SimpleNamespace(type="ESC")
+    assert INDIRECT_SPOTLIGHTS_OT_bake.modal(operator, bpy.context, timer) == {"RUNNING_MODAL"}
+    assert INDIRECT_SPOTLIGHTS_OT_bake.modal(operator, bpy.context, esc) == {"CANCELLED"}
+    assert operator._steps is None and "cancelled" in messages[-1][1]
+    assert [(ob.name, ob.data.energy) for ob in _lights(baked)] == before
+
+
+def test_presets_set_quality_and_custom_follows_edits(addon):
+    scene = cornell_box.build()
+    settings = scene.indirect_spotlights
+    settings.preset = "HIGH"
+    assert (settings.resolution, settings.distance_m) == (512, pytest.approx(0.5))
+    settings.resolution = 300
+    assert settings.preset == "CUSTOM" and settings.resolution == 300
+    settings.preset = "DRAFT"
+    assert settings.resolution == 128 and settings.preset == "DRAFT"
+
+
+def test_select_and_show_generated_lights(baked):
+    baked.objects["Camera"].select_set(True)
+    assert bpy.ops.indirect_spotlights.select() == {"FINISHED"}
+    selected = {ob.name for ob in baked.objects if ob.select_get()}
+    assert selected == {ob.name for ob in emit.generated_lights(baked)}
+    bpy.ops.indirect_spotlights.select(sun="Sun")
+    assert {ob.name for ob in baked.objects if ob.select_get()} == selected
+    bpy.ops.indirect_spotlights.show(show=False)
+    assert all(ob.hide_render and ob.hide_get() for ob in emit.generated_lights(baked))
+    bpy.ops.indirect_spotlights.show(show=True)
+    assert not any(ob.hide_render for ob in emit.generated_lights(baked))
