@@ -16,9 +16,9 @@ PRESETS = {
 
 # Measured with benchmarks/presets.py (bpy 4.5, 2 cores); see the README's table.
 TYPICAL = {
-    "DRAFT": "~0.05 s, ~70 lights per 12 m level",
-    "MEDIUM": "~0.15 s, ~160 lights per 12 m level",
-    "HIGH": "~0.6 s, ~600 lights per 12 m level",
+    "DRAFT": "Cornell box 0.04 s, 12 m level ~70 lights",
+    "MEDIUM": "Cornell box 0.17 s, 12 m level ~160 lights",
+    "HIGH": "Cornell box 0.6 s, 12 m level ~500 lights",
 }
 
 ITEMS = [
