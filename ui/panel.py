@@ -84,13 +84,16 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
             box.label(text=warning, icon="ERROR")
 
 
-class DATA_PT_indirect_spotlight(bpy.types.Panel):
-    """On a generated light's Light properties: where it came from, and Keep."""
-
-    bl_label = "Indirect Spotlight"
+class _LightDataPanel:
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "data"
+
+
+class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
+    """On a generated light's Light properties: where it came from, and Keep."""
+
+    bl_label = "Indirect Spotlight"
 
     @classmethod
     def poll(cls, context):
@@ -113,13 +116,10 @@ class DATA_PT_indirect_spotlight(bpy.types.Panel):
         column.prop(tag, "area_m2")
 
 
-class DATA_PT_indirect_sun(bpy.types.Panel):
+class DATA_PT_indirect_sun(_LightDataPanel, bpy.types.Panel):
     """On a sun's Light properties: its bounce intensity."""
 
     bl_label = "Indirect Spotlights"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
-    bl_context = "data"
 
     @classmethod
     def poll(cls, context):
