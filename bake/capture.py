@@ -1,8 +1,11 @@
 """Capture a reflective shadow map from a sun lamp by rendering it with Blender (bpy).
 
-The render runs in a temporary copy of the scene that links the same objects, so the user's
-scene, its render settings, camera and view layers are never modified; the copy, the
-temporary camera and the EXR file are removed whether the render succeeds or fails.
+The render runs in a temporary copy of the scene, so the user's scene, its render settings,
+camera and view layers are never modified. The copy renders the objects that render in the
+user's view layer through one collection instance moved by an exact offset to near the world
+origin: Blender and its renderers hold positions in float32 (2 mm steps at 20 km), so a level
+far from the origin is rendered where float32 is fine and shifted back in float64. The copy,
+its helpers and the EXR file are removed whether the render succeeds or fails.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import os
 import shutil
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import bpy
 import numpy as np
@@ -21,7 +24,7 @@ from mathutils import Matrix
 from . import exr
 from .errors import BakeError
 from .rsm import ReflectiveShadowMap, surface_area_from_footprint
-from .sun_camera import SunCamera, fit_sun_camera
+from .sun_camera import SunCamera, fit_sun_camera, render_origin
 from .units import sun_texel_flux
 from .versions import eevee_engine_id
 
@@ -31,18 +34,44 @@ ENGINES = ("CYCLES", "EEVEE")
 _SURFACE_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
 
 
+# Object types that light nothing and block nothing in the sun's view.
+_NOT_GEOMETRY = {"LIGHT", "CAMERA", "SPEAKER", "LIGHT_PROBE"}
+
+
 @dataclass(frozen=True)
 class Sun:
-    """A sun lamp that renders. direction : (3,) unit, where its light travels."""
+    """A sun lamp that renders. direction : (3,) unit, where its light travels.
+
+    key : (name, library path or None), the lamp's key in bpy.data.objects (a linked lamp can
+    share its name with a local one).
+    """
 
     name: str
-    rotation: np.ndarray  # (3, 3) world rotation of the lamp
+    rotation: np.ndarray  # (3, 3) proper rotation whose -Z is the light's direction
     strength_w_m2: float
     color: np.ndarray  # (3,) linear RGB
+    key: tuple = ("", None)
 
     @property
     def direction(self) -> np.ndarray:
         return -self.rotation[:, 2]
+
+    @property
+    def is_dark(self) -> bool:
+        """Whether the lamp emits nothing (zero strength or a black colour)."""
+        return self.strength_w_m2 * float(np.max(self.color)) <= 0.0
+
+    def check(self) -> None:
+        """Raise BakeError for a sun the bake cannot use: light travelling upward (below the
+        horizon) or negative strength."""
+        if self.strength_w_m2 < 0.0:
+            raise BakeError(f"sun '{self.name}' has a negative strength "
+                            f"({self.strength_w_m2:g} W/m²)")
+        if self.direction[2] > 1e-6:
+            elevation = np.degrees(np.arcsin(np.clip(-self.direction[2], -1.0, 1.0)))
+            raise BakeError(f"sun '{self.name}' is below the horizon (elevation "
+                            f"{elevation:.1f}°): its light travels upward; rotate it to point "
+                            "down or hide it for render")
 
 
 def renderable_objects(view_layer: bpy.types.ViewLayer) -> list[bpy.types.Object]:
@@ -83,10 +112,31 @@ def find_suns(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
         suns = [named]
     if not suns:
         raise BakeError("the scene has no sun lamp that renders")
-    evaluated = [ob.evaluated_get(depsgraph) for ob in suns]
-    return [Sun(name=ob.name, rotation=np.array(ob.matrix_world.to_3x3().normalized()),
-                strength_w_m2=_light_strength(ob.data), color=np.array(ob.data.color))
-            for ob in evaluated]
+    found = []
+    for ob in suns:
+        evaluated = ob.evaluated_get(depsgraph)
+        found.append(Sun(name=ob.name, rotation=_sun_rotation(ob.name, evaluated.matrix_world),
+                         strength_w_m2=_light_strength(evaluated.data),
+                         color=np.array(evaluated.data.color, dtype=np.float64),
+                         key=(ob.name, ob.library.filepath if ob.library else None)))
+    return found
+
+
+def _sun_rotation(name: str, matrix_world) -> np.ndarray:
+    """A proper rotation (3, 3) whose -Z is the direction Blender gives the sun's light (its
+    normalised local -Z, scale and mirroring included) and whose X follows the lamp's."""
+    matrix = np.array(matrix_world.to_3x3(), dtype=np.float64)
+    z_length = np.linalg.norm(matrix[:, 2])
+    if not np.all(np.isfinite(matrix)) or z_length < 1e-9:
+        raise BakeError(f"sun '{name}' has no direction: its object is scaled to zero")
+    z = matrix[:, 2] / z_length
+    x = matrix[:, 0] - (matrix[:, 0] @ z) * z
+    if np.linalg.norm(x) < 1e-9:  # X collapsed by scaling: any axis across the light will do
+        x = np.cross(matrix[:, 1], z)
+        if np.linalg.norm(x) < 1e-9:
+            x = np.cross([1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
 
 
 def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
@@ -164,17 +214,57 @@ def _render_log_silenced():
         os.close(saved)
 
 
+@contextlib.contextmanager
+def _seen_by_the_sun(objects: list[bpy.types.Object]):
+    """While the RSM renders, the camera must see what the sun lights: every object that casts
+    shadows, including those hidden from the render camera or set to holdout (they still block
+    and reflect sunlight in the user's render), and nothing that casts no shadow (sunlight
+    passes it). The objects are the user's, so each change is undone afterwards."""
+    changed = []
+    try:
+        for ob in objects:
+            wanted = {"visible_camera": bool(ob.visible_shadow), "is_holdout": False}
+            for name, value in wanted.items():
+                if getattr(ob, name) != value:
+                    try:
+                        setattr(ob, name, value)
+                    except (AttributeError, TypeError, RuntimeError):
+                        continue  # linked, not editable here: it renders as it is
+                    changed.append((ob, name, not value))
+        yield
+    finally:
+        for ob, name, value in reversed(changed):
+            setattr(ob, name, value)
+
+
 def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, camera: SunCamera,
-                    engine: str, directory: str) -> str:
+                    engine: str, directory: str, origin_m: np.ndarray | None = None) -> str:
     """Render the passes seen from `camera` into `directory`; returns the EXR's path.
 
-    Works on a temporary scene copy; the user's scene is only read.
+    camera : in world space. origin_m : (3,) the world point rendered at Blender's origin; it
+    must be exact in float32 (render_origin gives one). The passes then hold positions and
+    depths relative to it. Works on a temporary scene copy; the user's scene is only read.
     """
+    origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
+    geometry = [ob for ob in renderable_objects(view_layer) if ob.type not in _NOT_GEOMETRY]
     temp_scene = scene.copy()
+    content = bpy.data.collections.new("IndirectSpotlights RSM content")
+    instancer = bpy.data.objects.new("IndirectSpotlights RSM content", None)
     camera_data = bpy.data.cameras.new("IndirectSpotlights RSM camera")
     camera_object = bpy.data.objects.new("IndirectSpotlights RSM camera", camera_data)
     try:
         temp_scene.name = "IndirectSpotlights RSM"
+        # The copy's own top collection: emptied, it holds only the instance and the camera.
+        for child in list(temp_scene.collection.children):
+            temp_scene.collection.children.unlink(child)
+        for ob in list(temp_scene.collection.objects):
+            temp_scene.collection.objects.unlink(ob)
+        for ob in geometry:
+            content.objects.link(ob)
+        instancer.instance_type = "COLLECTION"
+        instancer.instance_collection = content
+        instancer.location = (-origin_m).tolist()
+        temp_scene.collection.objects.link(instancer)
         camera_data.type = "ORTHO"
         camera_data.ortho_scale = camera.ortho_scale_m
         camera_data.sensor_fit = "AUTO"
@@ -182,13 +272,13 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
         camera_data.clip_end = camera.clip_end_m
         matrix = np.eye(4)
         matrix[:3, :3] = camera.rotation
-        matrix[:3, 3] = camera.location_m
+        matrix[:3, 3] = camera.location_m - origin_m
         camera_object.matrix_world = Matrix(matrix.tolist())
         temp_scene.collection.objects.link(camera_object)
         temp_scene.camera = camera_object
         path = os.path.join(directory, "rsm.exr")
         _configure_render(temp_scene, view_layer.name, camera, engine, path)
-        with _render_log_silenced():
+        with _seen_by_the_sun(geometry), _render_log_silenced():
             result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
                                            layer=view_layer.name)
         if "FINISHED" not in result or not os.path.exists(path):
@@ -196,17 +286,19 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
         return path
     finally:
         bpy.data.scenes.remove(temp_scene)
-        bpy.data.objects.remove(camera_object)
-        bpy.data.cameras.remove(camera_data)
+        bpy.data.batch_remove(ids=[camera_object, instancer, camera_data, content])
 
 
 def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCamera, sun: Sun,
-                    engine: str) -> ReflectiveShadowMap:
+                    engine: str, origin_m: np.ndarray | None = None) -> ReflectiveShadowMap:
     """Lit texels from the rendered passes.
 
-    Cycles' Position pass is full float and used as is; EEVEE's is half float, so there the
-    positions are rebuilt from the full-float Depth pass and the texel centres.
+    camera : as rendered, relative to origin_m (3,), the world point at the render's origin
+    (zero by default). Cycles' Position pass is full float and used as is; EEVEE's is half
+    float, so there the positions are rebuilt from the full-float Depth pass and the texel
+    centres. Texels whose passes are not finite (NaN or Inf) are dropped.
     """
+    origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
     depth_m = exr.read_pass(channels, layer, "depth", 1)[:, :, 0]
     normals = exr.read_pass(channels, layer, "normal", 3).astype(np.float64)
     albedo = exr.read_pass(channels, layer, "diffuse_color", 3).astype(np.float64)
@@ -216,11 +308,13 @@ def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCame
         positions = camera.texel_centres_m(depth_m)
     # Background texels read 1e10 (Cycles) or the clip distance (EEVEE).
     hit = np.isfinite(depth_m) & (depth_m > 0.0) & (depth_m < camera.clip_end_m * (1.0 - 1e-4))
+    pixel_index = np.flatnonzero(hit)
     positions, normals, albedo = positions[hit], normals[hit], albedo[hit]
     # A pass value that is not finite (a broken shader, say) cannot carry light: drop it.
     finite = (np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(normals), axis=1)
               & np.all(np.isfinite(albedo), axis=1))
     positions, normals, albedo = positions[finite], normals[finite], np.clip(albedo[finite], 0, None)
+    pixel_index = pixel_index[finite]
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     normals = np.where(length > 1e-6, normals / np.where(length > 1e-6, length, 1.0),
                        -sun.direction)
@@ -228,13 +322,16 @@ def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCame
     facing_away = normals @ sun.direction > 0.0
     normals[facing_away] *= -1.0
     flux = sun_texel_flux(albedo, sun.strength_w_m2, sun.color, camera.footprint_m2)
-    lit = flux.max(axis=1) > 0.0  # black texels reflect nothing and emit no light
+    # Black texels reflect nothing and emit no light; non-finite flux (an albedo past float
+    # range) cannot be emitted.
+    lit = (flux.max(axis=1) > 0.0) & np.all(np.isfinite(flux), axis=1)
     return ReflectiveShadowMap(
-        positions_m=positions[lit], normals=normals[lit], flux_w=flux[lit],
+        positions_m=positions[lit] + origin_m, normals=normals[lit], flux_w=flux[lit],
         surface_area_m2=surface_area_from_footprint(normals[lit], sun.direction,
                                                     camera.footprint_m2),
         texel_size_m=camera.texel_size_m, sun_direction=sun.direction,
-        resolution=max(camera.width, camera.height), sun_name=sun.name)
+        resolution=max(camera.width, camera.height), sun_name=sun.name, origin_m=origin_m,
+        pixel_index=pixel_index[lit], image_shape=depth_m.shape)
 
 
 def capture(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, corners: np.ndarray,
@@ -249,12 +346,14 @@ def capture(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, corners: np
         camera = fit_sun_camera(corners, sun.rotation, resolution)
     except ValueError as error:
         raise BakeError(str(error)) from error
+    origin = render_origin(corners)
     directory = tempfile.mkdtemp(prefix="indirect_spotlights_")
     try:
-        path = render_sun_view(scene, view_layer, camera, engine, directory)
+        path = render_sun_view(scene, view_layer, camera, engine, directory, origin)
         try:
             channels = exr.read_channels(path)
-            return rsm_from_passes(channels, view_layer.name, camera, sun, engine)
+            local_camera = replace(camera, location_m=camera.location_m - origin)
+            return rsm_from_passes(channels, view_layer.name, local_camera, sun, engine, origin)
         except exr.ExrError as error:
             raise BakeError(str(error)) from error
     finally:

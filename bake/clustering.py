@@ -182,6 +182,15 @@ def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
             raise ValueError(f"{name} contains NaN or infinite values")
     if np.any(flux_w < 0.0):
         raise ValueError("flux_w must be non-negative")
+    # Finite values can still overflow once summed into a light (1e308 W, say).
+    for name, arr in (("positions_m", positions_m), ("flux_w", flux_w), ("area_m2", area_m2)):
+        with np.errstate(over="ignore"):
+            total = arr.sum(axis=0)
+        if not np.all(np.isfinite(total)):
+            raise ValueError(f"{name} is too large to sum into lights")
+    if n and np.prod(np.ptp(positions_m, axis=0) / limits.distance_m + 3.0) > 2.0 ** 62:
+        raise ValueError(f"the texels span too many distance limits ({limits.distance_m:g} m) "
+                         "for the spatial index; raise the distance limit")
     if n and np.max(np.abs(np.einsum("ij,ij->i", normals, normals) - 1.0)) > 1e-3:
         raise ValueError("normals must be unit vectors")
     if n == 0:

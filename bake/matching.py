@@ -32,6 +32,44 @@ class MatchLimits:
                 raise ValueError(f"matching limit {name} must be a positive number, got {value!r}")
 
 
+# How the bake keeps the metre limits sensible at any scale (limits_for_level). Texels
+# farther apart than the distance limit never share a light, so a limit under a few texels
+# makes nearly every texel its own light (a kilometre level at 256 texels has 4 m texels);
+# a limit past the level's size merges whole walls (a millimetre model).
+MIN_DISTANCE_TEXELS = 8.0
+"""The bake's distance limit is at least this many texels."""
+MAX_DISTANCE_LEVEL_FRACTION = 0.5
+"""...and at most this fraction of the level's size (the sun's view across), unless that is
+below the texel minimum."""
+
+
+def limits_for_level(limits: MatchLimits, texel_size_m: float,
+                     level_size_m: float) -> MatchLimits:
+    """The limits a bake uses for an RSM of square texels of edge texel_size_m (metres) over a
+    level level_size_m across (metres).
+
+    The distance limit is clamped to [MIN_DISTANCE_TEXELS texels, MAX_DISTANCE_LEVEL_FRACTION
+    of the level] (the lower bound wins when they cross), and the plane-depth limit is scaled
+    by the same factor, so clusters keep their shape. Limits inside the range are used as
+    given, in metres: the thesis's 1 m / 0.1 m hold for levels at least 2 m across with
+    texels up to 0.125 m (up to 32 m across at 256 texels, 128 m at 1024). Outside it the
+    limits scale with the level: a model scaled by k gets limits scaled by k, hence the same
+    lights, scaled.
+    """
+    if not (texel_size_m > 0.0 and np.isfinite(texel_size_m)
+            and level_size_m > 0.0 and np.isfinite(level_size_m)):
+        raise ValueError(f"texel size and level size must be positive, got {texel_size_m!r}, "
+                         f"{level_size_m!r}")
+    low_m = MIN_DISTANCE_TEXELS * texel_size_m
+    high_m = max(low_m, MAX_DISTANCE_LEVEL_FRACTION * level_size_m)
+    distance_m = min(max(limits.distance_m, low_m), high_m)
+    if distance_m == limits.distance_m:
+        return limits
+    scale = distance_m / limits.distance_m
+    return MatchLimits(distance_m=distance_m, direction=limits.direction, color=limits.color,
+                       depth_m=limits.depth_m * scale)
+
+
 def chromaticity(flux_w: np.ndarray) -> np.ndarray:
     """Colour direction rgb / |rgb|, shape (n, 3) from flux (n, 3).
 

@@ -5,7 +5,7 @@ No bpy here. A texel is one sample of the first surface the sun's rays hit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,6 +27,10 @@ class ReflectiveShadowMap:
     sun_direction : ndarray, shape (3,), unit vector the sun's light travels along.
     resolution : int, texels along each side of the map.
     sun_name : str, the sun lamp object's name.
+    origin_m : ndarray, shape (3,), float64, the world point the map was rendered around:
+        positions_m - origin_m are the texels' positions as rendered (local, full precision).
+    pixel_index : ndarray, shape (n,), int64, each texel's row-major index in the rendered
+        image of shape image_shape (h, w), row 0 at the top; None when not known.
     """
 
     positions_m: np.ndarray
@@ -37,6 +41,9 @@ class ReflectiveShadowMap:
     sun_direction: np.ndarray
     resolution: int
     sun_name: str
+    origin_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pixel_index: np.ndarray | None = None
+    image_shape: tuple[int, int] | None = None
 
     def __post_init__(self):
         n = len(self.positions_m)
@@ -46,10 +53,17 @@ class ReflectiveShadowMap:
                 raise ValueError(f"{name} must have shape ({n}, 3), got {arr.shape}")
         if self.surface_area_m2.shape != (n,):
             raise ValueError(f"surface_area_m2 must have shape ({n},), got {self.surface_area_m2.shape}")
+        if self.pixel_index is not None and self.pixel_index.shape != (n,):
+            raise ValueError(f"pixel_index must have shape ({n},), got {self.pixel_index.shape}")
 
     @property
     def texel_count(self) -> int:
         return len(self.positions_m)
+
+    @property
+    def level_size_m(self) -> float:
+        """The sun's view across (its longer side), metres."""
+        return self.resolution * self.texel_size_m
 
     @property
     def total_flux_w(self) -> np.ndarray:
@@ -65,3 +79,63 @@ def surface_area_from_footprint(normals: np.ndarray, sun_direction: np.ndarray,
     """
     cos_incidence = np.clip(-(normals @ sun_direction), MIN_COS_INCIDENCE, 1.0)
     return footprint_m2 / cos_incidence
+
+
+def _dominant_axis_class(normals: np.ndarray) -> np.ndarray:
+    """0..5 per normal (n, 3): which of +x, -x, +y, -y, +z, -z it is closest to."""
+    axis = np.argmax(np.abs(normals), axis=1)
+    negative = normals[np.arange(len(normals)), axis] < 0.0
+    return axis * 2 + negative
+
+
+SMOOTHING_TAPS = 2
+"""texture_smoothed_flux samples a (2 SMOOTHING_TAPS + 1)² grid of neighbours."""
+
+
+def texture_smoothed_flux(flux_w: np.ndarray, normals: np.ndarray, pixel_index: np.ndarray,
+                          image_shape: tuple[int, int], radius_texels: int,
+                          color_range: float) -> np.ndarray:
+    """Each texel's flux averaged with its neighbours of similar colour, shape (n, 3), W per
+    channel: a range-limited (bilateral) average, for the colour test only.
+
+    A texture whose colour varies continuously (noise, wood, dirt) would otherwise split a
+    wall into hundreds of lights by colour, though a light cannot show detail finer than
+    itself. The neighbours are a (2 SMOOTHING_TAPS + 1)² grid of image texels spread over
+    radius_texels; one counts when its normal faces the same dominant axis and its colour
+    direction (matching.chromaticity) is within color_range of the texel's. Colour steps
+    larger than color_range (a red wall meeting a white one, a two-colour checker) are kept.
+    flux_w, normals : (n, 3); pixel_index : (n,) row-major into image_shape (h, w).
+    """
+    from .matching import chromaticity  # matching has no dependency on rsm
+
+    flux_w = np.asarray(flux_w, dtype=np.float64)
+    if radius_texels < 1 or len(flux_w) == 0:
+        return flux_w.copy()
+    h, w = image_shape
+    rows, cols = np.divmod(np.asarray(pixel_index, dtype=np.int64), w)
+    step = max(1, int(round(min(radius_texels, max(h, w)) / SMOOTHING_TAPS)))
+    group = np.full((h, w), -1, dtype=np.int8)  # -1: no lit texel there
+    group[rows, cols] = _dominant_axis_class(normals)
+    chroma = chromaticity(flux_w).astype(np.float32)
+    chroma_image = np.zeros((h, w, 3), dtype=np.float32)
+    chroma_image[rows, cols] = chroma
+    flux_image = np.zeros((h, w, 3))
+    flux_image[rows, cols] = flux_w
+    own_group = group[rows, cols]
+    total = np.zeros_like(flux_w)
+    count = np.zeros(len(flux_w))
+    reach = step * SMOOTHING_TAPS
+    for dy in range(-reach, reach + 1, step):
+        r = rows + dy
+        inside_rows = (r >= 0) & (r < h)
+        r = np.clip(r, 0, h - 1)
+        for dx in range(-reach, reach + 1, step):
+            c = cols + dx
+            inside = inside_rows & (c >= 0) & (c < w)
+            c = np.clip(c, 0, w - 1)
+            difference = chroma_image[r, c] - chroma
+            near = (inside & (group[r, c] == own_group)
+                    & (np.einsum("ij,ij->i", difference, difference) < color_range ** 2))
+            total[near] += flux_image[r[near], c[near]]
+            count += near
+    return total / count[:, None]  # count >= 1: every texel is its own neighbour

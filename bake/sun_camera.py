@@ -93,6 +93,21 @@ def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: 
                      texel_size_m=texel, clip_end_m=depth_span + 2.0 * margin)
 
 
+def render_origin(corners_m: np.ndarray) -> np.ndarray:
+    """World point (3,) float64 at which to render the level: its centre, rounded to a
+    power-of-two grid at least as coarse as the level's size.
+
+    Blender holds object and camera transforms in float32; an origin on such a grid is exact
+    in float32 (below 2^24 grid steps from zero), so moving the level by it loses nothing,
+    and the same level shifted by a multiple of the grid gets the same origin, shifted.
+    corners_m : (m, 3) world points bounding the geometry.
+    """
+    corners_m = np.asarray(corners_m, dtype=np.float64)
+    span_m = float(np.max(np.ptp(corners_m, axis=0)))
+    step_m = 2.0 ** np.ceil(np.log2(max(span_m, 2.0 ** -20)))
+    return np.round(corners_m.mean(axis=0) / step_m) * step_m
+
+
 def _orthonormal(rotation: np.ndarray) -> np.ndarray:
     """Nearest rotation to `rotation` (3, 3), dropping scale and shear from a lamp's matrix."""
     u, _, vt = np.linalg.svd(rotation)

@@ -93,6 +93,8 @@ def _bake_command(args, open_file: bool) -> int:
         folder = os.path.dirname(os.path.abspath(path))
         if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
             raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
+        if os.path.isdir(path):
+            raise _CommandError(f"cannot write to {path}: it is a folder", EXIT_USAGE)
     try:
         settings = BakeSettings(
             sun_name=args.sun, engine=args.engine.upper(), resolution=args.resolution,
@@ -113,13 +115,20 @@ def _bake_command(args, open_file: bool) -> int:
         scene.indirect_spotlights.store_report(report)
     except BakeError as error:
         raise _CommandError(str(error), EXIT_BAKE_FAILED) from error
+    # The report first: if either write fails, neither file is left behind.
+    if args.json:
+        try:
+            with open(args.json, "w", encoding="utf-8") as stream:
+                json.dump(report.as_dict() | {"output": output}, stream, indent=2)
+        except OSError as error:
+            raise _CommandError(f"cannot write {args.json}: {error.strerror or error}",
+                                EXIT_BAKE_FAILED) from error
     try:
         bpy.ops.wm.save_as_mainfile(filepath=output, copy=True)
     except RuntimeError as error:
+        if args.json:
+            os.remove(args.json)
         raise _CommandError(f"cannot save {output}: {_first_line(error)}", EXIT_BAKE_FAILED)
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as stream:
-            json.dump(report.as_dict() | {"output": output}, stream, indent=2)
     print(report.summary(), file=sys.stderr)
     return EXIT_OK
 

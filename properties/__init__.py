@@ -38,7 +38,9 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         default="thesis")
     distance_m: FloatProperty(
         name="Distance", default=_DEFAULT_LIMITS.distance_m, min=1e-6, unit="LENGTH",
-        description="Texels farther apart than this never share a light (metres)")
+        description="Texels farther apart than this never share a light (metres). The bake "
+                    "keeps it between 8 texels and half the level's size, scaling Plane Depth "
+                    "with it, so millimetre and kilometre levels stay sensible")
     direction: FloatProperty(
         name="Direction", default=_DEFAULT_LIMITS.direction, min=1e-6, max=2.0,
         description="Largest 1 - cos(angle) between normals that share a light")
@@ -48,13 +50,20 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     depth_m: FloatProperty(
         name="Plane Depth", default=_DEFAULT_LIMITS.depth_m, min=1e-6, unit="LENGTH",
         description="Largest offset along the normal between texels that share a light "
-                    "(metres); keeps surfaces in front of each other apart")
+                    "(metres); keeps surfaces in front of each other apart. Scaled with "
+                    "Distance when the bake clamps that")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="Collection that holds the generated lights")
     last_lights: IntProperty(name="Lights", default=0)
     last_texels: IntProperty(name="Texels", default=0)
     last_seconds: FloatProperty(name="Seconds", default=0.0, unit="TIME_ABSOLUTE")
+    last_distance_m: FloatProperty(
+        name="Distance Used", default=0.0, unit="LENGTH",
+        description="The distance limit the last bake used (after clamping to the level)")
+    last_depth_m: FloatProperty(
+        name="Plane Depth Used", default=0.0, unit="LENGTH",
+        description="The plane-depth limit the last bake used (after clamping to the level)")
     last_flux_error: FloatProperty(
         name="Flux Error", default=0.0,
         description="Largest relative difference between the lights' and the texels' flux")
@@ -71,6 +80,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_texels = report.texels
         self.last_seconds = report.seconds["total"]
         self.last_flux_error = report.flux_relative_error
+        used = [sun["limits"] for sun in report.suns if "limits" in sun]
+        if used:  # the largest over the suns: each sun's view has its own texel size
+            self.last_distance_m = max(limits["distance_m"] for limits in used)
+            self.last_depth_m = max(limits["depth_m"] for limits in used)
 
 
 class IndirectSpotlightTag(bpy.types.PropertyGroup):

@@ -41,4 +41,8 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
                            f"{settings.last_texels} texels")
             box.label(text=f"{settings.last_seconds:.2f} s, flux error "
                            f"{settings.last_flux_error:.1e}")
+            if abs(settings.last_distance_m - settings.distance_m) > 1e-9 * settings.distance_m:
+                box.label(text=f"Limits scaled to the level: distance "
+                               f"{settings.last_distance_m:.3g} m, depth "
+                               f"{settings.last_depth_m:.3g} m")
         box.label(text=f"{count} objects in the generated-light collection")
