@@ -342,6 +342,8 @@ def capture(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, corners: np
     """
     if engine not in ENGINES:
         raise BakeError(f"unknown capture engine {engine!r}; expected CYCLES or EEVEE")
+    if resolution < 4:  # Blender would render 4 pixels where the camera expects fewer
+        raise BakeError(f"resolution {resolution} is below Blender's smallest render, 4")
     try:
         camera = fit_sun_camera(corners, sun.rotation, resolution)
     except ValueError as error:

@@ -113,8 +113,12 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch]) -> list[bpy.types.Ob
             created.extend(_build(batch, len(created)))
         remove_generated(scene)
         collection = output_collection(scene)
-        for ob in created:
+        for index, ob in enumerate(created):
             collection.objects.link(ob)
+            # Built while the old lights still held their names; take the plain name now.
+            name = f"Bounce.{index:05d}"
+            if ob.name != name:
+                ob.name = ob.data.name = name
     except BaseException:
         _discard([ob for ob in created if ob.users_collection == ()])
         raise

@@ -43,8 +43,9 @@ class BakeSettings:
             raise BakeError(f"unknown engine {self.engine!r}: use CYCLES or EEVEE")
         if self.mode not in clustering.MODES:
             raise BakeError(f"unknown mode {self.mode!r}: use thesis or texel")
-        if not 1 <= self.resolution <= 8192:
-            raise BakeError(f"resolution {self.resolution} is out of range 1..8192")
+        # Blender renders no fewer than 4 pixels a side.
+        if not 4 <= self.resolution <= 8192:
+            raise BakeError(f"resolution {self.resolution} is out of range 4..8192")
         return self
 
     def as_dict(self) -> dict:
@@ -83,8 +84,9 @@ def _report_progress(progress: StageProgress | None, stage: str, fraction: float
         progress(stage, fraction)
 
 
-def _cluster(rsm: ReflectiveShadowMap, settings: BakeSettings, progress
-             ) -> tuple[clustering.AggregateLights, MatchLimits]:
+def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
+                progress: clustering.ProgressCallback | None = None
+                ) -> tuple[clustering.AggregateLights, MatchLimits]:
     """Lights of one RSM in world space, and the matching limits used (limits_for_level).
 
     Clusters relative to the RSM's own render origin: the positions are then exactly those
@@ -166,7 +168,7 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
             _report_progress(progress, "cluster",
                              0.8 * (base + (0.4 + 0.6 * fraction) / len(lit_suns)))
 
-        lights, limits = _cluster(rsm, settings, cluster_progress)
+        lights, limits = cluster_rsm(rsm, settings, cluster_progress)
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(sun=bpy.data.objects[sun.key], lights=lights,
                                        offset_m=rsm.texel_size_m, reach_m=reach_m))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import bpy
 from mathutils import Vector
 
@@ -54,3 +56,24 @@ def point_light(scene, name="Key", location=(0.0, 0.0, 3.0), power=100.0) -> bpy
     ob.location = location
     scene.collection.objects.link(ob)
     return ob
+
+
+def small_level(scene, shift=(0.0, 0.0, 0.0)) -> None:
+    """A 6 m floor, a red wall and a blue box, lit by a sun, moved by `shift` (m). The parts
+    sit at locations that stay exact in float32 for any shift that is a multiple of 1/64 m
+    up to 130 km, so the level far away is exactly the level at the origin, shifted."""
+    def at(x, y, z):
+        return (shift[0] + x, shift[1] + y, shift[2] + z)
+
+    plane(scene, "Floor", size=6.0, location=at(0.0, 0.0, 0.0), rgb=(0.6, 0.6, 0.6))
+    wall = plane(scene, "Wall", size=3.0, location=at(2.5, 0.0, 1.5), rgb=(0.8, 0.1, 0.1))
+    wall.rotation_euler = (0.0, math.radians(-90.0), 0.0)
+    mesh = bpy.data.meshes.new("Box")
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (0.0, 1.0)]
+    mesh.from_pydata(corners, [], [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6),
+                                   (0, 2, 6, 4), (1, 5, 7, 3)])
+    mesh.materials.append(diffuse_material("Box material", (0.2, 0.3, 0.7)))
+    box = bpy.data.objects.new("Box", mesh)
+    box.location = at(-1.0, 0.5, 0.0)
+    scene.collection.objects.link(box)
+    sun(scene, direction=(0.45, 0.3, -0.84))

@@ -114,3 +114,42 @@ def test_unwritable_output_paths(cornell_file, tmp_path):
         args = ["bake", "--output", output] + (["--json", json_path] if json_path else [])
         assert cli.execute_cli(args) == 2
         assert not os.path.exists(output)
+
+
+def _one_error_line(capsys, words):
+    lines = [line for line in capsys.readouterr().err.splitlines() if "error" in line.lower()]
+    assert len(lines) == 1 and words in lines[0] and "Traceback" not in lines[0], lines
+
+
+def test_in_place_needs_a_saved_file(addon, capsys):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    builders.small_level(bpy.context.scene)
+    assert cli.execute_cli(["bake", "--in-place"]) == 2
+    _one_error_line(capsys, "--in-place needs a saved .blend file")
+
+
+def test_report_path_that_is_a_folder(cornell_file, tmp_path, capsys):
+    output = str(tmp_path / "baked.blend")
+    assert cli.execute_cli(["bake", "--output", output, "--json", str(tmp_path)]) == 2
+    _one_error_line(capsys, "it is a folder")
+    assert not os.path.exists(output)
+
+
+def test_failed_save_leaves_neither_file(cornell_file, tmp_path, capsys):
+    """The output name is one byte too long for the file system (the folder is fine): the
+    bake runs, the save fails, and the report written before it is removed again."""
+    output, report = str(tmp_path / ("x" * 250 + ".blend")), str(tmp_path / "report.json")
+    args = ["bake", "--output", output, "--json", report, "--resolution", "32"]
+    assert cli.execute_cli(args) == 1
+    _one_error_line(capsys, "cannot save")
+    assert sorted(os.listdir(tmp_path)) == ["cornell.blend"]
+
+
+def test_sun_below_the_horizon_fails_in_one_line(addon, tmp_path, capsys):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    builders.plane(bpy.context.scene)
+    builders.sun(bpy.context.scene, direction=(0.5, 0.0, 0.3))
+    output = str(tmp_path / "never.blend")
+    assert cli.execute_cli(["bake", "--output", output]) == 1
+    _one_error_line(capsys, "below the horizon")
+    assert not os.path.exists(output)
