@@ -300,16 +300,17 @@ def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCame
     """
     origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
     depth_m = exr.read_pass(channels, layer, "depth", 1)[:, :, 0]
-    normals = exr.read_pass(channels, layer, "normal", 3).astype(np.float64)
-    albedo = exr.read_pass(channels, layer, "diffuse_color", 3).astype(np.float64)
-    if engine == "CYCLES":
-        positions = exr.read_pass(channels, layer, "position", 3).astype(np.float64)
-    else:
-        positions = camera.texel_centres_m(depth_m)
-    # Background texels read 1e10 (Cycles) or the clip distance (EEVEE).
+    # Background texels read 1e10 (Cycles) or the clip distance (EEVEE). Only hit texels go
+    # on to float64: a 2048² map holds 4M of them.
     hit = np.isfinite(depth_m) & (depth_m > 0.0) & (depth_m < camera.clip_end_m * (1.0 - 1e-4))
     pixel_index = np.flatnonzero(hit)
-    positions, normals, albedo = positions[hit], normals[hit], albedo[hit]
+    normals = exr.read_pass(channels, layer, "normal", 3)[hit].astype(np.float64)
+    albedo = exr.read_pass(channels, layer, "diffuse_color", 3)[hit].astype(np.float64)
+    if engine == "CYCLES":
+        positions = exr.read_pass(channels, layer, "position", 3)[hit].astype(np.float64)
+    else:
+        rows, cols = np.divmod(pixel_index, depth_m.shape[1])
+        positions = camera.texel_centres_at_m(rows, cols, depth_m[hit], depth_m.shape)
     # A pass value that is not finite (a broken shader, say) cannot carry light: drop it.
     finite = (np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(normals), axis=1)
               & np.all(np.isfinite(albedo), axis=1))

@@ -51,11 +51,19 @@ class SunCamera:
         Row 0 is the top of the image (the camera's +up side), as OpenEXR stores it.
         """
         h, w = depth_m.shape
-        x = (np.arange(w) + 0.5 - w / 2.0) * self.texel_size_m
-        y = (h / 2.0 - np.arange(h) - 0.5) * self.texel_size_m
+        rows, cols = np.divmod(np.arange(h * w), w)
+        return self.texel_centres_at_m(rows, cols, depth_m.ravel(), (h, w)).reshape(h, w, 3)
+
+    def texel_centres_at_m(self, rows: np.ndarray, cols: np.ndarray, depth_m: np.ndarray,
+                           shape: tuple[int, int]) -> np.ndarray:
+        """World positions (n, 3) float64 of the texels at (rows, cols) (n,) of an image of
+        shape (h, w), at view depths (n,) metres."""
+        h, w = shape
+        x = (np.asarray(cols) + 0.5 - w / 2.0) * self.texel_size_m
+        y = (h / 2.0 - np.asarray(rows) - 0.5) * self.texel_size_m
         right, up = self.rotation[:, 0], self.rotation[:, 1]
-        return (self.location_m + x[None, :, None] * right + y[:, None, None] * up
-                + depth_m.astype(np.float64)[:, :, None] * self.direction)
+        return (self.location_m + x[:, None] * right + y[:, None] * up
+                + np.asarray(depth_m, dtype=np.float64)[:, None] * self.direction)
 
 
 def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: int) -> SunCamera:

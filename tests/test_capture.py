@@ -59,11 +59,12 @@ def test_cycles_capture_of_a_plane(empty_scene, flip):
 
 
 def test_eevee_positions_come_from_depth_far_from_origin(empty_scene):
-    """EEVEE's Position pass is half float; positions rebuilt from depth stay exact at 1 km."""
+    """EEVEE's Position pass is half float; positions rebuilt from depth, rendered near the
+    origin and shifted back, stay exact at 1 km (10 µm; 0.03 mm rendered in place)."""
     _tilted_sun_scene(empty_scene, location=(1000.0, -700.0, 50.0))
     rsm = _capture(empty_scene, engine="EEVEE", resolution=32)
     assert rsm.texel_count > 300
-    np.testing.assert_allclose(rsm.positions_m[:, 2], 50.0, atol=2e-3)
+    np.testing.assert_allclose(rsm.positions_m[:, 2], 50.0, atol=1e-5)
     assert np.all(np.abs(rsm.positions_m[:, 0] - 1000.0) <= 2.0 + 0.1)
     assert np.all(np.abs(rsm.positions_m[:, 1] + 700.0) <= 2.0 + 0.1)
     np.testing.assert_allclose(rsm.normals[:, 2], 1.0, atol=1e-2)
