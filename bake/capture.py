@@ -229,7 +229,7 @@ def _seen_by_the_sun(objects: list[bpy.types.Object]):
                     try:
                         setattr(ob, name, value)
                     except (AttributeError, TypeError, RuntimeError):
-                        continue  # linked, not editable here: it renders as it is
+                        continue  # not editable (Python may edit linked data): as it is
                     changed.append((ob, name, not value))
         yield
     finally:

@@ -121,6 +121,8 @@ def _bake_command(args, open_file: bool) -> int:
             with open(args.json, "w", encoding="utf-8") as stream:
                 json.dump(report.as_dict() | {"output": output}, stream, indent=2)
         except OSError as error:
+            if os.path.isfile(args.json):  # a partial report is no report
+                os.remove(args.json)
             raise _CommandError(f"cannot write {args.json}: {error.strerror or error}",
                                 EXIT_BAKE_FAILED) from error
     try:

@@ -349,3 +349,32 @@ def test_limits_used_are_shown_after_a_bake(empty_scene):
     assert settings.last_distance_m == pytest.approx(matching.MIN_DISTANCE_TEXELS * texel_m,
                                                      rel=1e-3)
     assert settings.last_depth_m == pytest.approx(0.1 * settings.last_distance_m, rel=1e-6)
+    assert any("Limits scaled to the level: distance 533 m" in text for text in _panel_labels())
+
+
+class _RecordingLayout:
+    """Stands in for a UI layout: every call returns itself; labels are kept."""
+
+    def __init__(self):
+        self.labels = []
+
+    def label(self, text="", **_):
+        self.labels.append(text)
+        return self
+
+    def __getattr__(self, name):  # column, row, box, prop, operator...
+        return lambda *args, **kwargs: self
+
+
+def _panel_labels():
+    from indirect_spotlights.ui.panel import VIEW3D_PT_indirect_spotlights
+
+    layout = _RecordingLayout()
+
+    class Panel:
+        pass
+
+    panel = Panel()
+    panel.layout = layout
+    VIEW3D_PT_indirect_spotlights.draw(panel, bpy.context)
+    return layout.labels
