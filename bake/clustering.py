@@ -111,6 +111,10 @@ class _SortedTexels:
     """
 
     def __init__(self, positions_m, normals, flux_w, limits: MatchLimits):
+        # Distances expand as |p|² - 2 p.p_s + |p_s|²: taken about the texels' centre, the
+        # cancellation is relative to the level's size, not to its distance from the origin.
+        if len(positions_m):
+            positions_m = positions_m - positions_m.mean(axis=0)
         # Cells of half the distance limit: a query reads about 2.5 x 2.5 cells instead of
         # 3 x 3 per layer, so fewer candidates fail the distance test.
         self.index = CellIndex(positions_m, limits.distance_m / 2.0)
@@ -206,7 +210,7 @@ def _next_unused(used: np.ndarray, start: int, chunk: int = 4096) -> int:
     return n
 
 
-def _drain(steps, progress: ProgressCallback | None):
+def drain(steps, progress: ProgressCallback | None):
     """Run a step generator to its end, passing each fraction to progress; its result."""
     while True:
         try:
@@ -220,7 +224,7 @@ def _drain(steps, progress: ProgressCallback | None):
 def thesis_labels(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                   limits: MatchLimits, progress: ProgressCallback | None = None) -> np.ndarray:
     """Cluster labels (n,) int64 by the thesis's method; see thesis_label_steps."""
-    return _drain(thesis_label_steps(positions_m, normals, flux_w, limits), progress)
+    return drain(thesis_label_steps(positions_m, normals, flux_w, limits), progress)
 
 
 def thesis_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
@@ -292,7 +296,7 @@ def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
             area_m2: np.ndarray, mode: str = "thesis", limits: MatchLimits = MatchLimits(),
             progress: ProgressCallback | None = None) -> AggregateLights:
     """Cluster texels into aggregate lights; see cluster_steps for the arguments."""
-    return _drain(cluster_steps(positions_m, normals, flux_w, area_m2, mode, limits), progress)
+    return drain(cluster_steps(positions_m, normals, flux_w, area_m2, mode, limits), progress)
 
 
 def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
@@ -324,6 +328,16 @@ def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
             raise ValueError(f"{name} contains NaN or infinite values")
     if np.any(flux_w < 0.0):
         raise ValueError("flux_w must be non-negative")
+    # Finite values can still overflow once summed into a light (1e308 W, say).
+    for name, arr in (("positions_m", positions_m), ("flux_w", flux_w), ("area_m2", area_m2)):
+        with np.errstate(over="ignore"):
+            total = arr.sum(axis=0)
+        if not np.all(np.isfinite(total)):
+            raise ValueError(f"{name} is too large to sum into lights")
+    # The cell index's keys count cells of half the distance limit.
+    if n and np.prod(2.0 * np.ptp(positions_m, axis=0) / limits.distance_m + 3.0) > 2.0 ** 62:
+        raise ValueError(f"the texels span too many distance limits ({limits.distance_m:g} m) "
+                         "for the spatial index; raise the distance limit")
     if n and np.max(np.abs(np.einsum("ij,ij->i", normals, normals) - 1.0)) > 1e-3:
         raise ValueError("normals must be unit vectors")
     if n == 0:

@@ -3,6 +3,7 @@ and the headless command."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
@@ -12,7 +13,16 @@ import numpy as np
 
 from . import capture, clustering, emit, ownership
 from .errors import BakeError
-from .matching import MatchLimits
+from .matching import MatchLimits, limits_for_level
+from .rsm import ReflectiveShadowMap, texture_smoothed_flux
+
+TEXTURE_SMOOTHING_FRACTION = 0.25
+TEXTURE_COLOR_RANGE = 5.0
+"""The colour test sees each texel's flux averaged with its neighbours within
+TEXTURE_SMOOTHING_FRACTION of the distance limit whose colour direction differs by less than
+TEXTURE_COLOR_RANGE colour limits (rsm.texture_smoothed_flux): continuous texture variation
+does not split lights by colour, distinct colours still do. The lights' flux is the texels'
+own, unsmoothed."""
 
 SHADOW_MODES = ("ON", "OFF", "AUTO")
 
@@ -39,8 +49,9 @@ class BakeSettings:
             raise BakeError(f"unknown engine {self.engine!r}: use CYCLES or EEVEE")
         if self.mode not in clustering.MODES:
             raise BakeError(f"unknown mode {self.mode!r}: use thesis or texel")
-        if not 1 <= self.resolution <= 8192:
-            raise BakeError(f"resolution {self.resolution} is out of range 1..8192")
+        # Blender renders no fewer than 4 pixels a side.
+        if not 4 <= self.resolution <= 8192:
+            raise BakeError(f"resolution {self.resolution} is out of range 4..8192")
         if not (np.isfinite(self.bounce_intensity) and self.bounce_intensity >= 0.0):
             raise BakeError(f"bounce intensity {self.bounce_intensity} must be 0 or more")
         if self.light_budget < 0:
@@ -82,6 +93,48 @@ class BakeReport:
         return asdict(self)
 
 
+def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
+                progress: clustering.ProgressCallback | None = None
+                ) -> tuple[clustering.AggregateLights, MatchLimits]:
+    """Lights of one RSM in world space and the matching limits used; see cluster_rsm_steps."""
+    lights, limits, _ = clustering.drain(cluster_rsm_steps(rsm, settings), progress)
+    return lights.shifted(rsm.origin_m), limits
+
+
+def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
+    """Generator: yields the fraction done, returns (lights relative to rsm.origin_m, the
+    matching limits used (limits_for_level), the texels' local positions (n, 3) m).
+
+    Clusters relative to the RSM's own render origin: the positions are then exactly those
+    the renderer produced, so a level far from the origin clusters as it would at the origin.
+    """
+    limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
+    local_m = rsm.positions_m - rsm.origin_m
+    try:
+        match_flux = rsm.flux_w
+        if settings.mode == "thesis" and rsm.pixel_index is not None:
+            radius = int(min(round(TEXTURE_SMOOTHING_FRACTION * limits.distance_m
+                                   / rsm.texel_size_m), rsm.resolution))
+            match_flux = texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
+                                               rsm.image_shape, radius,
+                                               TEXTURE_COLOR_RANGE * limits.color)
+        labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
+                                                      rsm.surface_area_m2, settings.mode,
+                                                      limits)).labels
+    except ValueError as error:
+        raise BakeError(f"cannot cluster the texels of sun '{rsm.sun_name}': {error}") from error
+    except MemoryError as error:
+        raise BakeError(f"not enough memory to cluster {rsm.texel_count} texels: "
+                        "lower the resolution") from error
+    # The lights carry the texels' own flux: smoothing only steered the colour test.
+    lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2)
+    if settings.light_budget:
+        budget = max(1, settings.light_budget)
+        lights = clustering.merge_to_budget(lights, local_m, rsm.normals, rsm.flux_w,
+                                            rsm.surface_area_m2, budget)
+    return lights, limits, local_m
+
+
 def bake(context: bpy.types.Context, settings: BakeSettings,
          progress: StageProgress | None = None, keep_edits: bool = True) -> BakeReport:
     """Capture, cluster and emit for the context's scene and view layer.
@@ -112,6 +165,15 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     scene, view_layer = context.scene, context.view_layer
     depsgraph = context.evaluated_depsgraph_get()
     suns = capture.find_suns(view_layer, depsgraph, settings.sun_name)
+    for sun in suns:
+        sun.check()
+    # A dark sun adds nothing: it is skipped, and the bake fails only if every sun is dark.
+    lit_suns = [sun for sun in suns if not sun.is_dark]
+    if not lit_suns:
+        names = ", ".join(f"'{sun.name}'" for sun in suns)
+        raise BakeError(f"nothing is lit: sun {names} has zero strength or a black colour"
+                        if len(suns) == 1 else
+                        f"nothing is lit: every sun ({names}) has zero strength or a black colour")
     corners = capture.lit_geometry_corners(view_layer, depsgraph)
     if len(corners) == 0:
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
@@ -121,53 +183,54 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
-    batches, sun_figures = [], []
+    batches = []
+    sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
+                   for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
     texels = 0
-    share = 0.9 / len(suns)
-    for index, sun in enumerate(suns):
+    share = 0.9 / len(lit_suns)
+    for index, sun in enumerate(lit_suns):
         base = index * share
         yield "capture", base
         tick = time.perf_counter()
-        rsm = capture.capture(scene, view_layer, corners, sun, settings.resolution,
-                              settings.engine)
+        try:
+            rsm = capture.capture(scene, view_layer, corners, sun, settings.resolution,
+                                  settings.engine)
+        except MemoryError as error:
+            raise BakeError(f"not enough memory to capture {settings.resolution}² texels: "
+                            "lower the resolution") from error
         claimed = 0
         if sun.name in previous:
-            on_source = ownership.claimed_texels(rsm.positions_m, rsm.normals,
-                                                 *previous[sun.name], settings.limits,
-                                                 rsm.texel_size_m)
+            on_source = ownership.claimed_texels(
+                rsm.positions_m, rsm.normals, *previous[sun.name],
+                limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m),
+                rsm.texel_size_m)
             claimed = int(on_source.sum())
             rsm = rsm.without(on_source)
         seconds["capture"] += time.perf_counter() - tick
         yield "cluster", base + 0.3 * share
         tick = time.perf_counter()
-        # Cluster relative to a local origin: float64 then keeps sub-millimetre detail
-        # wherever the level sits.
-        origin = rsm.positions_m.mean(axis=0) if rsm.texel_count else np.zeros(3)
-        local = rsm.positions_m - origin
-        steps = clustering.cluster_steps(local, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
-                                         settings.mode, settings.limits)
+        budgeted = dataclasses.replace(
+            settings, light_budget=max(1, settings.light_budget - len(protected))
+            if settings.light_budget else 0)
+        steps = cluster_rsm_steps(rsm, budgeted)
         while True:
             try:
                 fraction = next(steps)
             except StopIteration as finished:
-                lights = finished.value
+                lights, limits, local_m = finished.value
                 break
             yield "cluster", base + (0.3 + 0.6 * fraction) * share
-        if settings.light_budget:
-            budget = max(1, settings.light_budget - len(protected))
-            lights = clustering.merge_to_budget(lights, local, rsm.normals, rsm.flux_w,
-                                                rsm.surface_area_m2, budget)
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
-                lights.positions_m, lights.directions, lights.labels, local,
-                reach_m=4.0 * settings.limits.distance_m,
-                clearance_m=max(settings.limits.depth_m, rsm.texel_size_m))
+                lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
+                reach_m=4.0 * limits.distance_m,
+                clearance_m=max(limits.depth_m, rsm.texel_size_m))
         else:
             shadows = np.full(lights.count, settings.shadows == "ON")
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
-            sun=bpy.data.objects[sun.name], lights=lights.shifted(origin),
+            sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
             offset_m=rsm.texel_size_m, reach_m=reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
         flux_texels += rsm.total_flux_w
@@ -175,7 +238,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
                             "texels_owned_by_kept_lights": claimed,
                             "texel_size_m": rsm.texel_size_m,
-                            "flux_texels_w": rsm.total_flux_w.tolist()})
+                            "flux_texels_w": rsm.total_flux_w.tolist(),
+                            "flux_lights_w": lights.flux_w.sum(axis=0).tolist(),
+                            "limits": asdict(limits)})
     if texels == 0 and not protected:
         raise BakeError("nothing is lit: the sun's view holds no surface that reflects light")
 

@@ -51,11 +51,19 @@ class SunCamera:
         Row 0 is the top of the image (the camera's +up side), as OpenEXR stores it.
         """
         h, w = depth_m.shape
-        x = (np.arange(w) + 0.5 - w / 2.0) * self.texel_size_m
-        y = (h / 2.0 - np.arange(h) - 0.5) * self.texel_size_m
+        rows, cols = np.divmod(np.arange(h * w), w)
+        return self.texel_centres_at_m(rows, cols, depth_m.ravel(), (h, w)).reshape(h, w, 3)
+
+    def texel_centres_at_m(self, rows: np.ndarray, cols: np.ndarray, depth_m: np.ndarray,
+                           shape: tuple[int, int]) -> np.ndarray:
+        """World positions (n, 3) float64 of the texels at (rows, cols) (n,) of an image of
+        shape (h, w), at view depths (n,) metres."""
+        h, w = shape
+        x = (np.asarray(cols) + 0.5 - w / 2.0) * self.texel_size_m
+        y = (h / 2.0 - np.asarray(rows) - 0.5) * self.texel_size_m
         right, up = self.rotation[:, 0], self.rotation[:, 1]
-        return (self.location_m + x[None, :, None] * right + y[:, None, None] * up
-                + depth_m.astype(np.float64)[:, :, None] * self.direction)
+        return (self.location_m + x[:, None] * right + y[:, None] * up
+                + np.asarray(depth_m, dtype=np.float64)[:, None] * self.direction)
 
 
 def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: int) -> SunCamera:
@@ -91,6 +99,21 @@ def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: 
     location = mid + rotation[:, 2] * (hi[2] + margin)
     return SunCamera(rotation=rotation, location_m=location, width=width, height=height,
                      texel_size_m=texel, clip_end_m=depth_span + 2.0 * margin)
+
+
+def render_origin(corners_m: np.ndarray) -> np.ndarray:
+    """World point (3,) float64 at which to render the level: its centre, rounded to a
+    power-of-two grid at least as coarse as the level's size.
+
+    Blender holds object and camera transforms in float32; an origin on such a grid is exact
+    in float32 (below 2^24 grid steps from zero), so moving the level by it loses nothing,
+    and the same level shifted by a multiple of the grid gets the same origin, shifted.
+    corners_m : (m, 3) world points bounding the geometry.
+    """
+    corners_m = np.asarray(corners_m, dtype=np.float64)
+    span_m = float(np.max(np.ptp(corners_m, axis=0)))
+    step_m = 2.0 ** np.ceil(np.log2(max(span_m, 2.0 ** -20)))
+    return np.round(corners_m.mean(axis=0) / step_m) * step_m
 
 
 def _orthonormal(rotation: np.ndarray) -> np.ndarray:

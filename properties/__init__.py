@@ -83,7 +83,9 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     distance_m: FloatProperty(
         name="Distance", default=_DEFAULT_LIMITS.distance_m, min=1e-6, unit="LENGTH",
         update=_quality_changed,
-        description="Texels farther apart than this never share a light (metres)")
+        description="Texels farther apart than this never share a light (metres). The bake "
+                    "keeps it between 8 texels and half the level's size, scaling Plane Depth "
+                    "with it, so millimetre and kilometre levels stay sensible")
     direction: FloatProperty(
         name="Direction", default=_DEFAULT_LIMITS.direction, min=1e-6, max=2.0,
         update=_quality_changed,
@@ -96,7 +98,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         name="Plane Depth", default=_DEFAULT_LIMITS.depth_m, min=1e-6, unit="LENGTH",
         update=_quality_changed,
         description="Largest offset along the normal between texels that share a light "
-                    "(metres); keeps surfaces in front of each other apart")
+                    "(metres); keeps surfaces in front of each other apart. Scaled with "
+                    "Distance when the bake clamps that")
     bounce_intensity: FloatProperty(
         name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0, update=_intensity_changed,
         description="Multiplies the power of every generated light (Godot's "
@@ -120,6 +123,12 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     last_lights: IntProperty(name="Lights", default=0)
     last_texels: IntProperty(name="Texels", default=0)
     last_seconds: FloatProperty(name="Seconds", default=0.0, unit="TIME_ABSOLUTE")
+    last_distance_m: FloatProperty(
+        name="Distance Used", default=0.0, unit="LENGTH",
+        description="The distance limit the last bake used (after clamping to the level)")
+    last_depth_m: FloatProperty(
+        name="Plane Depth Used", default=0.0, unit="LENGTH",
+        description="The plane-depth limit the last bake used (after clamping to the level)")
     last_flux_error: FloatProperty(
         name="Flux Error", default=0.0,
         description="Largest relative difference between the lights' and the texels' flux")
@@ -138,6 +147,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_texels = report.texels
         self.last_seconds = report.seconds["total"]
         self.last_flux_error = report.flux_relative_error
+        used = [sun["limits"] for sun in report.suns if "limits" in sun]
+        if used:  # the largest over the suns: each sun's view has its own texel size
+            self.last_distance_m = max(limits["distance_m"] for limits in used)
+            self.last_depth_m = max(limits["depth_m"] for limits in used)
 
 
 class IndirectSpotlightTag(bpy.types.PropertyGroup):

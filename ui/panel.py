@@ -77,6 +77,10 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
                            f"{settings.last_texels} texels")
             box.label(text=f"{settings.last_seconds:.2f} s, flux error "
                            f"{settings.last_flux_error:.1e}")
+            if abs(settings.last_distance_m - settings.distance_m) > 1e-9 * settings.distance_m:
+                box.label(text=f"Limits scaled to the level: distance "
+                               f"{settings.last_distance_m:.3g} m, depth "
+                               f"{settings.last_depth_m:.3g} m")
         lights = generated_lights(context.scene)
         kept = sum(1 for ob in lights if ob.indirect_spotlight.keep or is_edited(ob))
         box.label(text=f"{len(lights)} generated lights, {kept} kept or edited")
