@@ -130,21 +130,22 @@ def texture_smoothed_flux(flux_w: np.ndarray, normals: np.ndarray, pixel_index: 
     chroma_image[rows, cols] = chroma
     flux_image = np.zeros((h, w, 3))
     flux_image[rows, cols] = flux_w
-    own_group = group[rows, cols]
-    total = np.zeros_like(flux_w)
-    count = np.zeros(len(flux_w))
+    # Shifted views of the whole image (slices, not gathers): each tap reads and writes
+    # contiguous memory, and only the result is gathered at the lit texels.
+    total = np.zeros((h, w, 3))
+    count = np.zeros((h, w))
     reach = step * SMOOTHING_TAPS
+    limit2 = color_range ** 2
     for dy in range(-reach, reach + 1, step):
-        r = rows + dy
-        inside_rows = (r >= 0) & (r < h)
-        r = np.clip(r, 0, h - 1)
         for dx in range(-reach, reach + 1, step):
-            c = cols + dx
-            inside = inside_rows & (c >= 0) & (c < w)
-            c = np.clip(c, 0, w - 1)
-            difference = chroma_image[r, c] - chroma
-            near = (inside & (group[r, c] == own_group)
-                    & (np.einsum("ij,ij->i", difference, difference) < color_range ** 2))
-            total[near] += flux_image[r[near], c[near]]
-            count += near
+            if abs(dy) >= h or abs(dx) >= w:
+                continue
+            here = (slice(max(0, -dy), h - max(0, dy)), slice(max(0, -dx), w - max(0, dx)))
+            there = (slice(max(0, dy), h + min(0, dy)), slice(max(0, dx), w + min(0, dx)))
+            difference = chroma_image[there] - chroma_image[here]
+            near = ((group[there] == group[here])
+                    & (np.einsum("ijk,ijk->ij", difference, difference) < limit2))
+            total[here] += flux_image[there] * near[:, :, None]
+            count[here] += near
+    total, count = total[rows, cols], count[rows, cols]
     return total / count[:, None]  # count >= 1: every texel is its own neighbour
