@@ -78,7 +78,7 @@ def blender_rows(sizes, repeat):
     import bpy
 
     import indirect_spotlights
-    from indirect_spotlights.bake import capture, emit
+    from indirect_spotlights.bake import capture, emit, pipeline
     from indirect_spotlights.bake.clustering import AggregateLights
     from indirect_spotlights.bake.pipeline import BakeSettings, bake
     from indirect_spotlights.demo import cornell_box
@@ -89,12 +89,18 @@ def blender_rows(sizes, repeat):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     sun = capture.find_suns(layer, depsgraph)[0]
     corners = capture.lit_geometry_corners(layer, depsgraph)
-    print("\ncapture (Cornell box, Cycles: render, EXR write and read)")
-    print(f"{'RSM':>6} {'texels':>9} {'seconds':>8} {'peak MiB':>9}")
+    print("\ncapture (Cornell box, Cycles: render, EXR write and read), then the bake's whole "
+          "cluster stage\n(texture-smoothed colour test, clustering, aggregation)")
+    print(f"{'RSM':>6} {'texels':>9} {'capture s':>9} {'peak MiB':>9} {'cluster s':>9} "
+          f"{'peak MiB':>9} {'lights':>6}")
     for size in sizes:
         seconds, peak, rsm = timed(
             lambda: capture.capture(scene, layer, corners, sun, size, "CYCLES"), repeat)
-        print(f"{size:>5}² {rsm.texel_count:>9} {seconds:>8.3f} {peak:>9.0f}")
+        settings = BakeSettings(resolution=size)
+        cluster_s, cluster_peak, (lights, _) = timed(
+            lambda: pipeline.cluster_rsm(rsm, settings), repeat)
+        print(f"{size:>5}² {rsm.texel_count:>9} {seconds:>9.3f} {peak:>9.0f} {cluster_s:>9.3f} "
+              f"{cluster_peak:>9.0f} {lights.count:>6}")
 
     rng = np.random.default_rng(0)
     count = 5000
