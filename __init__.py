@@ -5,6 +5,7 @@ NumPy core lives in bake/ (rsm, matching, spatial, clustering, units, sun_camera
 """
 
 _cli_handle = None
+_registered = False
 
 
 def _modules():
@@ -17,12 +18,13 @@ def register():
 
     from .cli import execute_cli
 
-    global _cli_handle
+    global _cli_handle, _registered
     properties, operators, ui = _modules()
     properties.register()
     for cls in operators.classes + ui.classes:
         bpy.utils.register_class(cls)
     _cli_handle = bpy.utils.register_cli_command("indirect_spotlights", execute_cli)
+    _registered = True
     if not bpy.app.binary_path:
         # The bpy module (no Blender executable) crashes or hangs at interpreter exit while
         # a CLI command or these classes are still registered; Blender itself cleans up on
@@ -45,7 +47,13 @@ def unregister():
 
     import bpy
 
+    global _registered
     atexit.unregister(unregister)
+    if not _registered:
+        # Installed as an extension in the bpy module, the atexit call above comes first and
+        # then Blender's own exit disables the add-on again.
+        return
+    _registered = False
     properties, operators, ui = _modules()
     _unregister_cli_command()
     for cls in reversed(operators.classes + ui.classes):

@@ -2,6 +2,7 @@
 
 import sys
 
+from .bake.versions import exit_code_for_bpy_module
 from .cli import main
 
-sys.exit(main(sys.argv[1:]))
+sys.exit(exit_code_for_bpy_module(main(sys.argv[1:])))

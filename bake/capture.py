@@ -23,7 +23,7 @@ from .errors import BakeError
 from .rsm import ReflectiveShadowMap, surface_area_from_footprint
 from .sun_camera import SunCamera, fit_sun_camera
 from .units import sun_texel_flux
-from .versions import eevee_engine_id
+from .versions import eevee_engine_id, use_multilayer_exr
 
 ENGINES = ("CYCLES", "EEVEE")
 
@@ -128,7 +128,7 @@ def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunC
     render.filter_size = 0.01  # one sample at each texel's centre
     render.filepath = filepath
     settings = render.image_settings
-    settings.file_format = "OPEN_EXR_MULTILAYER"
+    use_multilayer_exr(settings)
     settings.color_depth = "32"
     settings.exr_codec = "ZIP"
     if engine == "CYCLES":

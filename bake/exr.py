@@ -22,7 +22,9 @@ def read_channels(path: str) -> dict[str, np.ndarray]:
         raise ExrError("the OpenEXR Python package is not installed") from error
     try:
         with OpenEXR.File(path, separate_channels=False) as exr:
-            raw = {name: channel.pixels for name, channel in exr.channels().items()}
+            # Blender 5.x writes one part per pass (multi-part EXR), 4.x one part for all.
+            raw = {name: channel.pixels for part in exr.parts
+                   for name, channel in part.channels.items()}
     except Exception as error:  # OpenEXR raises plain RuntimeError/OSError variants
         raise ExrError(f"cannot read EXR {path}: {error}") from error
     channels: dict[str, np.ndarray] = {}

@@ -21,3 +21,38 @@ PASS_NAMES = {
     "diffuse_indirect": ("DiffInd", "Diffuse Indirect"),
     "combined": ("Combined",),
 }
+
+
+def use_multilayer_exr(image_settings) -> None:
+    """Make render output a multilayer OpenEXR (every pass in one file).
+
+    image_settings : a scene's render.image_settings. From Blender 5.0 the format list depends
+    on image_settings.media_type: 'OPEN_EXR_MULTILAYER' is only offered for 'MULTI_LAYER_IMAGE'.
+    """
+    if hasattr(image_settings, "media_type"):
+        image_settings.media_type = "MULTI_LAYER_IMAGE"
+    image_settings.file_format = "OPEN_EXR_MULTILAYER"
+
+
+def bpy_module_crashes_at_exit(version: tuple[int, int, int], binary_path: str) -> bool:
+    """Whether this is the bpy module of Blender 4.2, which segfaults at interpreter exit once
+    a PropertyGroup with an update callback was registered, even after unregistering it
+    (bpy 4.2.23; 4.5 and 5.x exit cleanly)."""
+    return not binary_path and version < (4, 3, 0)
+
+
+def exit_code_for_bpy_module(code: int) -> int:
+    """Return `code` for sys.exit; where the bpy module would crash on the way out, run the
+    exit handlers (our unregister among them), flush and end the process here with `code`."""
+    import bpy
+
+    if bpy_module_crashes_at_exit(bpy.app.version, bpy.app.binary_path):
+        import atexit
+        import os
+        import sys
+
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code

@@ -6,7 +6,6 @@ import os
 import subprocess
 import sys
 import textwrap
-import zipfile
 
 import bpy
 
@@ -20,16 +19,11 @@ def _ext(*args):
                           timeout=120)
 
 
-def test_manifest_validates_and_builds(tmp_path):
+def test_manifest_validates_without_the_wheels_present():
+    # The manifest lists the OpenEXR wheels that scripts/build.py downloads (tests/test_install
+    # builds and installs the zip); Blender's tool validates it from the checkout alone.
     result = _ext("validate", REPO)
     assert result.returncode == 0, result.stdout + result.stderr
-    result = _ext("build", "--source-dir", REPO, "--output-dir", str(tmp_path))
-    assert result.returncode == 0, result.stdout + result.stderr
-    archive = tmp_path / "indirect_spotlights-0.1.0.zip"
-    names = set(zipfile.ZipFile(archive).namelist())
-    assert {"blender_manifest.toml", "__init__.py", "bake/clustering.py", "operators/bake.py",
-            "ui/panel.py", "properties/__init__.py", "cli/__init__.py"} <= names
-    assert not any(name.startswith(("tests/", ".venv/", ".git/", "out/")) for name in names)
 
 
 def test_register_then_unregister_leaves_nothing():
@@ -50,6 +44,9 @@ def test_register_then_unregister_leaves_nothing():
         indirect_spotlights.register()   # and it can come back
         indirect_spotlights.unregister()
         print("clean")
+        # bpy 4.2 (the module) segfaults at exit after this test's registrations.
+        from indirect_spotlights.bake.versions import exit_code_for_bpy_module
+        raise SystemExit(exit_code_for_bpy_module(0))
     """)
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                             timeout=120)
