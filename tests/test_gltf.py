@@ -74,6 +74,7 @@ def test_lights_export_as_spots_with_intensity_colour_and_cone(baked, tmp_path):
         assert max(light["color"]) == pytest.approx(1.0)
         assert light["spot"]["outerConeAngle"] == pytest.approx(math.pi / 2)
         assert light["spot"].get("innerConeAngle", 0.0) == pytest.approx(0.0, abs=1e-6)
+        assert light["range"] == pytest.approx(ob.data.cutoff_distance, rel=1e-6)
         # glTF spots shine along the node's -Z in a Y-up frame: Blender's (x, y, z) is
         # glTF's (x, z, -y). Bounce lights face up here, Blender +Z, glTF +Y.
         x, y, z, w = node["rotation"]
