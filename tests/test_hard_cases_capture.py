@@ -96,7 +96,8 @@ def test_every_texel_broken_gives_an_empty_map(addon):
 
 def _material(kind):
     material = bpy.data.materials.new(kind)
-    material.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # node trees are always on from 5.0
+        material.use_nodes = True
     tree = material.node_tree
     tree.nodes.clear()
     output = tree.nodes.new("ShaderNodeOutputMaterial")
