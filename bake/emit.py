@@ -65,39 +65,67 @@ def remove_generated(scene: bpy.types.Scene) -> int:
 def _build(batch: LightBatch, first_index: int) -> list[bpy.types.Object]:
     lights = batch.lights
     power_w, color = spot_power_and_color(lights.flux_w)
+    keep = np.flatnonzero(power_w > 0.0)
     positions = lights.positions_m + lights.directions * batch.offset_m
+    # Setting a property through RNA queues a window-manager notifier that names the ID;
+    # headless nothing drains that queue, and Blender scans all of it for every ID it later
+    # deletes, so removing n such lights costs O(n^2) (21,000 lights: 18 s). The settings
+    # shared by every light come from one template copied per light and the rest is written
+    # in bulk with foreach_set, which queues nothing.
+    template = bpy.data.lights.new("Bounce", "SPOT")
+    template.spot_size = SPOT_SIZE_RAD
+    template.spot_blend = SPOT_BLEND
+    template.shadow_soft_size = 0.0
+    template.show_cone = False
+    # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
+    # weak, so they get an explicit reach instead of going silently black.
+    template.use_custom_distance = True
+    template.cutoff_distance = batch.reach_m
+    staging = bpy.data.collections.new("IndirectSpotlights staging")
     created: list[bpy.types.Object] = []
     try:
-        for row in range(lights.count):
-            if power_w[row] <= 0.0:
-                continue
+        for row in keep:
             name = f"Bounce.{first_index + len(created):05d}"
-            data = bpy.data.lights.new(name, "SPOT")
-            ob = bpy.data.objects.new(name, data)
+            ob = bpy.data.objects.new(name, template.copy())
             created.append(ob)
-            data.spot_size = SPOT_SIZE_RAD
-            data.spot_blend = SPOT_BLEND
-            data.energy = float(power_w[row])
-            data.color = color[row].tolist()
-            data.shadow_soft_size = 0.0
-            data.show_cone = False
-            # EEVEE cuts every light off at a radius set by its power; bounce lights are many
-            # and weak, so they get an explicit reach instead of going silently black.
-            data.use_custom_distance = True
-            data.cutoff_distance = batch.reach_m
-            ob.location = positions[row].tolist()
-            ob.rotation_mode = "QUATERNION"
-            ob.rotation_quaternion = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
+            staging.objects.link(ob)
             tag = ob.indirect_spotlight
             tag.generated = True
             tag.sun = batch.sun
             tag.flux_w = lights.flux_w[row].tolist()
             tag.texel_count = int(lights.texel_count[row])
             tag.area_m2 = float(lights.area_m2[row])
+        aims = [Vector(direction).to_track_quat("-Z", "Y") for direction in
+                lights.directions[keep].tolist()]
+        staging.objects.foreach_set("location", positions[keep].astype(np.float32).ravel())
+        staging.objects.foreach_set("rotation_mode", np.zeros(len(keep), dtype=np.int32))  # QUATERNION
+        staging.objects.foreach_set("rotation_quaternion",
+                                    np.array(aims, dtype=np.float32).ravel())
+        _set_light_values([ob.data for ob in created], power_w[keep], color[keep])
     except BaseException:
         _discard(created)
         raise
+    finally:
+        bpy.data.batch_remove(ids=[staging, template])
     return created
+
+
+def _set_light_values(data: list[bpy.types.Light], power_w: np.ndarray,
+                      color: np.ndarray) -> None:
+    """Power (k,) W and colour (k, 3) of the light data blocks, in bulk (see _build)."""
+    if not data:
+        return
+    every = bpy.data.lights
+    row_of = {light.as_pointer(): index for index, light in enumerate(every)}
+    rows = np.array([row_of[light.as_pointer()] for light in data])
+    energy = np.empty(len(every), dtype=np.float32)
+    every.foreach_get("energy", energy)
+    energy[rows] = power_w
+    every.foreach_set("energy", energy)
+    colors = np.empty(3 * len(every), dtype=np.float32)
+    every.foreach_get("color", colors)
+    colors.reshape(-1, 3)[rows] = color
+    every.foreach_set("color", colors)
 
 
 def _discard(objects: list[bpy.types.Object]) -> None:
