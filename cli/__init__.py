@@ -3,6 +3,7 @@
 Two entry points, one function (run):
   blender -b level.blend -c indirect_spotlights bake --output baked.blend [options]
   python -m indirect_spotlights bake level.blend --output baked.blend [options]
+  ... evaluate [level.blend] --json report.json --images DIR [options]   (saves nothing)
 Errors print one line on stderr and return a non-zero exit code; no output file is written.
 """
 
@@ -45,7 +46,41 @@ def build_parser() -> argparse.ArgumentParser:
                                 ("color", 0.1, ""), ("depth", 0.1, "m")):
         bake.add_argument(f"--{name}", type=float, default=default,
                           help=f"matching limit (default {default}{unit})")
+    _add_evaluate_parser(commands)
     return parser
+
+
+def _add_evaluate_parser(commands) -> None:
+    evaluate = commands.add_parser(
+        "evaluate", help="measure a bake against Cycles' one-bounce ground truth (saves nothing)")
+    evaluate.add_argument("input", nargs="?", help="the .blend to evaluate (default: the open file)")
+    evaluate.add_argument("--json", help="write every figure (JSON) here")
+    evaluate.add_argument("--images", help="write the pictures (PNG) into this folder")
+    evaluate.add_argument("--engine", choices=("cycles", "eevee"), default="cycles",
+                          help="capture engine of the bake")
+    evaluate.add_argument("--resolution", type=int, default=256,
+                          help="RSM texels along the longer side (default 256)")
+    evaluate.add_argument("--mode", choices=("thesis", "texel"), default="thesis")
+    evaluate.add_argument("--sun", default="", help="evaluate only this sun (object name)")
+    evaluate.add_argument("--scene", default="", help="scene to evaluate (default: the active one)")
+    for name, default, unit in (("distance", 1.0, "m"), ("direction", 0.1, ""),
+                                ("color", 0.1, ""), ("depth", 0.1, "m")):
+        evaluate.add_argument(f"--{name}", type=float, default=default,
+                              help=f"matching limit (default {default}{unit})")
+    evaluate.add_argument("--size", type=int, default=128,
+                          help="camera image pixels along the longer side (default 128)")
+    evaluate.add_argument("--samples", type=int, default=256,
+                          help="Cycles samples of the ground truth and the lights (default 256)")
+    evaluate.add_argument("--eevee-samples", type=int, default=16)
+    evaluate.add_argument("--no-eevee", action="store_true", help="skip the EEVEE render")
+    evaluate.add_argument("--eevee-max-lights", type=int, default=4096,
+                          help="skip the EEVEE render of bakes with more lights (default 4096, "
+                               "EEVEE's limit; on software GL hundreds of lights are slow)")
+    evaluate.add_argument("--texel-resolution", type=int, default=None,
+                          help="RSM resolution of the one-light-per-texel reference "
+                               "(default: --resolution; 0 skips it)")
+    evaluate.add_argument("--no-light-noise", action="store_true",
+                          help="render the Cycles lights once (no noise figure for them)")
 
 
 def _fail(message: str, code: int) -> int:
@@ -61,6 +96,9 @@ def run(argv: list[str], open_file: bool) -> int:
     except UsageError as error:
         return _fail(str(error), EXIT_USAGE)
     try:
+        if args.command == "evaluate":
+            from .evaluate import evaluate_command  # noqa: PLC0415 (needs bpy)
+            return evaluate_command(args, open_file)
         return _bake_command(args, open_file)
     except _CommandError as error:
         return _fail(str(error), error.code)

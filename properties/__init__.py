@@ -11,6 +11,8 @@ from ..bake.matching import MatchLimits
 from ..bake.pipeline import BakeReport, BakeSettings
 
 _DEFAULT_LIMITS = MatchLimits()
+_MODE_ITEMS = [("thesis", "Clustered", "Cluster texels into few lights (Orsvärn 2014)"),
+               ("texel", "Per Texel", "One light per lit texel: the reference, many lights")]
 
 
 def _is_sun(_self, ob: bpy.types.Object) -> bool:
@@ -58,6 +60,31 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     last_flux_error: FloatProperty(
         name="Flux Error", default=0.0,
         description="Largest relative difference between the lights' and the texels' flux")
+    # The last bake's stages and settings, for the next-step cost estimate.
+    last_capture_s: FloatProperty(name="Capture Seconds", default=0.0, unit="TIME_ABSOLUTE")
+    last_cluster_s: FloatProperty(name="Cluster Seconds", default=0.0, unit="TIME_ABSOLUTE")
+    last_emit_s: FloatProperty(name="Emit Seconds", default=0.0, unit="TIME_ABSOLUTE")
+    last_resolution: IntProperty(name="Baked Resolution", default=0)
+    last_mode: EnumProperty(name="Baked Mode", items=_MODE_ITEMS, default="thesis")
+    # The last evaluation (bake/evaluate.py); relative figures, see bake/metrics.py.
+    eval_done: BoolProperty(name="Evaluated", default=False)
+    eval_error: FloatProperty(
+        name="Error", default=0.0,
+        description="Relative L1 error (4x4-pixel blocks) of the baked lights rendered with "
+                    "Cycles against Cycles' one-bounce ground truth")
+    eval_noise: FloatProperty(
+        name="Ground-Truth Noise", default=0.0,
+        description="The same figure between two ground-truth renders of different seeds")
+    eval_energy_ratio: FloatProperty(
+        name="Energy Ratio", default=0.0,
+        description="Light the camera sees from the baked lights over the ground truth's")
+    eval_eevee_error: FloatProperty(
+        name="EEVEE Error", default=-1.0,
+        description="The error of the lights rendered with EEVEE; negative: not rendered")
+    eval_lights: IntProperty(name="Evaluated Lights", default=0)
+    eval_resolution: IntProperty(name="Evaluated Resolution", default=0)
+    eval_mode: EnumProperty(name="Evaluated Mode", items=_MODE_ITEMS, default="thesis")
+    eval_seconds: FloatProperty(name="Evaluation Seconds", default=0.0, unit="TIME_ABSOLUTE")
 
     def to_bake_settings(self) -> BakeSettings:
         return BakeSettings(
@@ -71,6 +98,25 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_texels = report.texels
         self.last_seconds = report.seconds["total"]
         self.last_flux_error = report.flux_relative_error
+        self.last_capture_s = report.seconds["capture"]
+        self.last_cluster_s = report.seconds["cluster"]
+        self.last_emit_s = report.seconds["emit"]
+        self.last_resolution = report.settings["resolution"]
+        self.last_mode = report.settings["mode"]
+
+    def store_evaluation(self, evaluation) -> None:
+        """Keep an evaluation's headline figures (bake.evaluate.Evaluation) for the panel."""
+        baked = evaluation.baked
+        self.eval_done = True
+        self.eval_error = baked.cycles.error.block_relative_l1
+        self.eval_noise = evaluation.truth.noise.block_relative_l1
+        self.eval_energy_ratio = baked.cycles.error.energy_ratio
+        eevee = baked.eevee.error if baked.eevee is not None else None
+        self.eval_eevee_error = eevee.block_relative_l1 if eevee is not None else -1.0
+        self.eval_lights = baked.report.lights
+        self.eval_resolution = baked.report.settings["resolution"]
+        self.eval_mode = baked.report.settings["mode"]
+        self.eval_seconds = evaluation.seconds["total"]
 
 
 class IndirectSpotlightTag(bpy.types.PropertyGroup):

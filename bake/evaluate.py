@@ -1,0 +1,517 @@
+"""How close the baked lights come to real bounce light, and what they cost (bpy).
+
+Ground truth: Cycles path traces the sun's first diffuse bounce (max_bounces 1, no glossy,
+the DiffInd pass) from the scene camera, twice with different seeds: their difference is the
+truth's own noise. The bake: the generated lights alone (suns and other lamps hidden,
+max_bounces 0, the DiffDir pass), rendered with Cycles and with EEVEE. Both passes hold
+irradiance / pi without the seen surface's albedo (Cycles and EEVEE alike; measured), so they
+compare directly. The maths is in metrics.py.
+
+Everything happens in a temporary copy of the scene that links the same objects without the
+user's generated lights: the bakes, their lights and the renders never touch the user's
+scene, its settings or its lights. The only objects changed, for the length of one render and
+restored straight after, are lamps whose hide_render is switched so that only the light being
+measured renders.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field, replace
+from typing import Callable
+
+import bpy
+import numpy as np
+
+from . import capture, emit, exr, metrics, png
+from .errors import BakeError
+from .pipeline import BakeReport, BakeSettings, bake
+from .versions import eevee_engine_id
+
+EEVEE_MAX_LIGHTS = 4096
+"""EEVEE shows at most this many lights at once (Blender 4.2 release notes)."""
+
+EvaluateProgress = Callable[[str], None]
+"""Called with a short description of the step that starts."""
+
+
+@dataclass(frozen=True)
+class EvaluateSettings:
+    """What an evaluation renders.
+
+    image_px : camera image size along its longer side, pixels.
+    truth_samples, light_samples : Cycles samples per pixel of the ground truth and of the
+        lights-only renders (fixed: no adaptive sampling, no denoising).
+    eevee_samples : EEVEE render samples of the lights-only render.
+    eevee_max_lights : skip the EEVEE render of bakes with more lights (EEVEE on software GL
+        slows down steeply with the number of shadowed lights).
+    texel_resolution : RSM resolution of the one-light-per-texel reference bake; None uses
+        the bake's own resolution, 0 skips the reference.
+    light_noise : render the Cycles lights twice (two seeds) to report their noise as well.
+    """
+
+    bake: BakeSettings = field(default_factory=BakeSettings)
+    image_px: int = 128
+    truth_samples: int = 256
+    light_samples: int = 256
+    eevee: bool = True
+    eevee_samples: int = 16
+    eevee_max_lights: int = EEVEE_MAX_LIGHTS
+    texel_resolution: int | None = None
+    light_noise: bool = True
+
+    def validated(self) -> "EvaluateSettings":
+        self.bake.validated()
+        if not 8 <= self.image_px <= 4096:
+            raise BakeError(f"image size {self.image_px} px is out of range 8..4096")
+        for name in ("truth_samples", "light_samples", "eevee_samples"):
+            if not 1 <= getattr(self, name) <= 65536:
+                raise BakeError(f"{name.replace('_', ' ')} must be 1..65536")
+        if self.texel_resolution is not None and not 0 <= self.texel_resolution <= 8192:
+            raise BakeError(f"texel resolution {self.texel_resolution} is out of range 0..8192")
+        return self
+
+    @property
+    def reference_resolution(self) -> int:
+        return self.bake.resolution if self.texel_resolution is None else self.texel_resolution
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class Truth:
+    """The ground truth: two Cycles renders (h, w, 3) float32 of the DiffInd pass, the
+    surface mask (h, w) and their noise (the second render compared with the first)."""
+
+    image: np.ndarray
+    second: np.ndarray
+    mask: np.ndarray
+    noise: metrics.Comparison
+    seconds: list[float]
+    suns: list[str]
+
+
+@dataclass
+class LightsRender:
+    """One render of the generated lights alone; `image` (h, w, 3) float32 DiffDir pass.
+    noise: this render against a second one of another seed (Cycles, if asked for)."""
+
+    engine: str
+    image: np.ndarray | None
+    seconds: float
+    error: metrics.Comparison | None = None
+    noise: metrics.Comparison | None = None
+    skipped: str = ""
+
+    def as_dict(self, truth: Truth) -> dict:
+        if self.skipped:
+            return {"engine": self.engine, "skipped": self.skipped}
+        return {"engine": self.engine, "seconds": self.seconds, "error": self.error.as_dict(),
+                "within_truth_noise": self.error.within(truth.noise),
+                "render_noise": self.noise.as_dict() if self.noise else None}
+
+
+@dataclass
+class BakeEvaluation:
+    """One bake and the renders of its lights."""
+
+    report: BakeReport
+    cycles: LightsRender
+    eevee: LightsRender | None
+
+    def as_dict(self, truth: Truth) -> dict:
+        return {"mode": self.report.settings["mode"], "resolution": self.report.settings["resolution"],
+                "lights": self.report.lights, "texels": self.report.texels,
+                "bake_seconds": self.report.seconds, "settings": self.report.settings,
+                "cycles": self.cycles.as_dict(truth),
+                "eevee": self.eevee.as_dict(truth) if self.eevee else None}
+
+
+# --- the temporary scene ------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def evaluation_scene(scene: bpy.types.Scene):
+    """A temporary copy of `scene` without the user's generated lights, with a black world.
+
+    Bakes into it put their lights into a collection of its own; all of it (lights, light
+    data, collection, world, the scene) is removed on leaving, however that happens.
+    """
+    temp = scene.copy()
+    world = bpy.data.worlds.new("IndirectSpotlights evaluate world")
+    try:
+        temp.name = "IndirectSpotlights evaluate"
+        world.color = (0.0, 0.0, 0.0)
+        world.use_nodes = False
+        temp.world = world
+        for child in list(temp.collection.children):
+            if any(emit.is_generated(ob) for ob in child.all_objects):
+                temp.collection.children.unlink(child)
+        for ob in list(temp.collection.objects):
+            if emit.is_generated(ob):
+                temp.collection.objects.unlink(ob)
+        if emit.generated_lights(temp):
+            raise BakeError("some generated lights sit inside your own collections: move them "
+                            f"back to '{emit.COLLECTION_NAME}' or clear them, then evaluate")
+        temp.indirect_spotlights.collection = None
+        for layer in temp.view_layers:
+            if hasattr(layer, "world_override"):  # Blender 4.5+
+                layer.world_override = None
+        yield temp
+    finally:
+        _remove_baked(temp)
+        bpy.data.scenes.remove(temp)
+        bpy.data.worlds.remove(world)
+
+
+def _remove_baked(temp: bpy.types.Scene) -> None:
+    """Delete the lights baked into the temporary scene, and their collection."""
+    collection = temp.indirect_spotlights.collection
+    emit.remove_generated(temp)
+    if collection is not None:
+        temp.indirect_spotlights.collection = None
+        bpy.data.collections.remove(collection)
+
+
+@contextlib.contextmanager
+def _only_these_lights_render(scene: bpy.types.Scene, keep: set[str]):
+    """Hide every lamp of the scene except those named in `keep` for one render; restores
+    every hide_render as it was."""
+    lamps = [ob for ob in scene.objects if ob.type == "LIGHT"]
+    saved = [(ob, ob.hide_render) for ob in lamps]
+    try:
+        for ob in lamps:
+            wanted_hidden = ob.name not in keep
+            if ob.hide_render != wanted_hidden:
+                ob.hide_render = wanted_hidden
+        yield
+    finally:
+        for ob, hidden in saved:
+            if ob.hide_render != hidden:
+                ob.hide_render = hidden
+
+
+# --- rendering ----------------------------------------------------------------------------------
+
+
+def image_size(render: bpy.types.RenderSettings, image_px: int) -> tuple[int, int]:
+    """(width, height) pixels: the scene's output aspect with `image_px` on the longer side."""
+    width = render.resolution_x * render.pixel_aspect_x
+    height = render.resolution_y * render.pixel_aspect_y
+    longer = max(width, height)
+    return (max(1, round(image_px * width / longer)), max(1, round(image_px * height / longer)))
+
+
+def _configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], path: str) -> None:
+    render = scene.render
+    render.resolution_x, render.resolution_y = size
+    render.resolution_percentage = 100
+    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
+    render.use_border = False
+    render.use_motion_blur = False
+    render.use_multiview = False
+    render.use_compositing = False
+    render.use_sequencer = False
+    render.use_simplify = False
+    render.film_transparent = True
+    render.filepath = path
+    image = render.image_settings
+    image.file_format = "OPEN_EXR_MULTILAYER"
+    image.color_depth = "32"
+    image.exr_codec = "ZIP"
+    layer = scene.view_layers[layer_name]
+    layer.samples = 0  # no per-layer sample override
+    layer.use_pass_z = True
+    layer.use_pass_diffuse_direct = True
+    layer.use_pass_diffuse_indirect = True
+
+
+def _configure_cycles(scene: bpy.types.Scene, samples: int, bounces: int, seed: int) -> None:
+    scene.render.engine = "CYCLES"
+    cycles = scene.cycles
+    cycles.device = "CPU"
+    cycles.samples = samples
+    cycles.use_adaptive_sampling = False
+    cycles.use_denoising = False
+    cycles.seed = seed
+    cycles.use_animated_seed = False
+    cycles.sample_offset = 0
+    cycles.use_sample_subset = False
+    cycles.max_bounces = bounces
+    cycles.diffuse_bounces = bounces
+    cycles.glossy_bounces = 0
+    cycles.transmission_bounces = 0
+    cycles.volume_bounces = 0
+    cycles.min_light_bounces = 0
+    cycles.ao_bounces_render = 0
+    cycles.caustics_reflective = cycles.caustics_refractive = False
+    # The traps of blender-facts.md: weak lights' samples are dropped by default, and clamping
+    # or an exposure would bias what is measured.
+    cycles.light_sampling_threshold = 0.0
+    cycles.sample_clamp_direct = cycles.sample_clamp_indirect = 0.0
+    cycles.film_exposure = 1.0
+    if hasattr(cycles, "use_guiding"):
+        cycles.use_guiding = False
+
+
+def _configure_eevee(scene: bpy.types.Scene, samples: int) -> None:
+    scene.render.engine = eevee_engine_id(bpy.app.version)
+    eevee = scene.eevee
+    eevee.taa_render_samples = samples
+    eevee.use_raytracing = False  # direct light only, as the artist's lights give it
+    eevee.use_shadows = True
+
+
+def _render(scene: bpy.types.Scene, layer_name: str, directory: str, name: str,
+            passes: tuple[str, ...]) -> tuple[dict[str, np.ndarray], float]:
+    """Render the scene's camera view; returns the passes (h, w, 3|1) and the seconds taken."""
+    path = os.path.join(directory, f"{name}.exr")
+    scene.render.filepath = path
+    started = time.perf_counter()
+    with capture._render_log_silenced():
+        result = bpy.ops.render.render(write_still=True, scene=scene.name, layer=layer_name)
+    seconds = time.perf_counter() - started
+    if "FINISHED" not in result or not os.path.exists(path):
+        raise BakeError(f"the evaluation render '{name}' did not finish")
+    try:
+        channels = exr.read_channels(path)
+        found = {key: exr.read_pass(channels, layer_name, key, 1 if key == "depth" else 3)
+                 for key in passes}
+    except exr.ExrError as error:
+        raise BakeError(str(error)) from error
+    finally:
+        os.remove(path)
+    return found, seconds
+
+
+def render_truth(temp: bpy.types.Scene, layer_name: str, suns: list[str],
+                 settings: EvaluateSettings, directory: str) -> Truth:
+    """The one-bounce ground truth of the named suns, twice (seeds 1 and 2)."""
+    size = image_size(temp.render, settings.image_px)
+    images, seconds, mask = [], [], None
+    with _only_these_lights_render(temp, set(suns)):
+        for seed in (1, 2):
+            _configure(temp, layer_name, size, "")
+            _configure_cycles(temp, settings.truth_samples, bounces=1, seed=seed)
+            passes, took = _render(temp, layer_name, directory, f"truth_{seed}",
+                                   ("diffuse_indirect", "depth"))
+            images.append(passes["diffuse_indirect"])
+            seconds.append(took)
+            if mask is None:
+                mask = metrics.surface_mask(passes["depth"])
+    if not mask.any():
+        raise BakeError("the camera sees no surface")
+    try:
+        noise = metrics.compare(images[1], images[0], mask)
+    except ValueError as error:
+        raise BakeError("the sun's bounce light does not reach what the camera sees") from error
+    return Truth(image=images[0], second=images[1], mask=mask, noise=noise, seconds=seconds,
+                 suns=suns)
+
+
+def render_lights(temp: bpy.types.Scene, layer_name: str, engine: str, truth: Truth,
+                  settings: EvaluateSettings, directory: str) -> LightsRender:
+    """The temporary scene's generated lights alone, with Cycles or EEVEE. EEVEE is skipped
+    (and says so) above settings.eevee_max_lights lights or EEVEE's own limit."""
+    generated = {ob.name for ob in emit.generated_lights(temp)}
+    limit = min(settings.eevee_max_lights, EEVEE_MAX_LIGHTS)
+    if engine == "EEVEE" and len(generated) > limit:
+        why = (f"EEVEE shows at most {EEVEE_MAX_LIGHTS}" if limit == EEVEE_MAX_LIGHTS
+               else f"more than the {limit} asked for")
+        return LightsRender(engine, None, 0.0, skipped=f"{len(generated)} lights: {why}")
+    size = image_size(temp.render, settings.image_px)
+    seeds = (1, 2) if engine == "CYCLES" and settings.light_noise else (1,)
+    images, took = [], 0.0
+    with _only_these_lights_render(temp, generated):
+        for seed in seeds:
+            _configure(temp, layer_name, size, "")
+            if engine == "CYCLES":
+                _configure_cycles(temp, settings.light_samples, bounces=0, seed=seed)
+            else:
+                _configure_eevee(temp, settings.eevee_samples)
+            passes, seconds = _render(temp, layer_name, directory, f"lights_{engine}_{seed}",
+                                      ("diffuse_direct",))
+            images.append(passes["diffuse_direct"])
+            took = took or seconds  # the time of one render
+    if images[0].shape != truth.image.shape:
+        raise BakeError("the lights render and the ground truth differ in size")
+    noise = metrics.compare(images[1], images[0], truth.mask) if len(images) > 1 else None
+    return LightsRender(engine, images[0], took, error=metrics.compare(images[0], truth.image,
+                                                                      truth.mask), noise=noise)
+
+
+def bake_and_render(temp: bpy.types.Scene, layer_name: str, bake_settings: BakeSettings,
+                    truth: Truth, settings: EvaluateSettings, directory: str,
+                    eevee: bool) -> BakeEvaluation:
+    """Bake into the temporary scene, render the lights, then delete them again."""
+    layer = temp.view_layers[layer_name]
+    try:
+        with bpy.context.temp_override(scene=temp, view_layer=layer):
+            report = bake(bpy.context, bake_settings)
+        cycles = render_lights(temp, layer_name, "CYCLES", truth, settings, directory)
+        eevee_render = (render_lights(temp, layer_name, "EEVEE", truth, settings, directory)
+                        if eevee else None)
+    finally:
+        _remove_baked(temp)
+    return BakeEvaluation(report=report, cycles=cycles, eevee=eevee_render)
+
+
+# --- the whole evaluation -----------------------------------------------------------------------
+
+
+@dataclass
+class Evaluation:
+    """Everything one evaluation measured. seconds: wall time of each step."""
+
+    settings: EvaluateSettings
+    camera: str
+    image_size: tuple[int, int]
+    truth: Truth
+    baked: BakeEvaluation
+    per_texel: BakeEvaluation | None
+    seconds: dict[str, float]
+    images: dict[str, str]
+    warnings: list[str]
+
+    @property
+    def error(self) -> float:
+        """Headline error: block relative L1 of the baked lights (Cycles) against the truth."""
+        return self.baked.cycles.error.block_relative_l1
+
+    def as_dict(self) -> dict:
+        truth = self.truth
+        return {
+            "settings": self.settings.as_dict(),
+            "camera": self.camera,
+            "image_size_px": list(self.image_size),
+            "surface_pixels": int(truth.mask.sum()),
+            "suns": truth.suns,
+            "truth": {"seconds": truth.seconds, "noise": truth.noise.as_dict(),
+                      "mean_diffuse_indirect": float(truth.image[truth.mask].mean())},
+            "baked": self.baked.as_dict(truth),
+            "per_texel": self.per_texel.as_dict(truth) if self.per_texel else None,
+            "seconds": self.seconds,
+            "images": self.images,
+            "warnings": self.warnings,
+            "blender_version": bpy.app.version_string,
+        }
+
+
+def _emissive_materials(view_layer: bpy.types.ViewLayer) -> list[str]:
+    """Materials of rendering objects with a non-black emission: their light is not the sun's
+    and would count in the renders."""
+    found = set()
+    for ob in capture.renderable_objects(view_layer):
+        for slot in getattr(ob, "material_slots", ()):
+            material = slot.material
+            if material is None or not material.node_tree:
+                continue
+            for node in material.node_tree.nodes:
+                strength = node.inputs.get("Emission Strength") or node.inputs.get("Strength")
+                color = node.inputs.get("Emission Color") or node.inputs.get("Color")
+                if node.type not in {"BSDF_PRINCIPLED", "EMISSION"} or strength is None:
+                    continue
+                if (not strength.is_linked and strength.default_value > 0.0 and color is not None
+                        and (color.is_linked or max(color.default_value[:3]) > 0.0)):
+                    found.add(material.name)
+    return sorted(found)
+
+
+def evaluate(context: bpy.types.Context, settings: EvaluateSettings,
+             images_dir: str | None = None,
+             progress: EvaluateProgress | None = None) -> Evaluation:
+    """Ground truth, the chosen bake and the one-light-per-texel reference, compared from the
+    scene camera. Writes the pictures into images_dir if given. Raises BakeError."""
+    started = time.perf_counter()
+    settings = settings.validated()
+    scene, view_layer = context.scene, context.view_layer
+    if scene.camera is None:
+        raise BakeError("the scene has no camera: evaluate renders from the scene camera")
+    if images_dir is not None and not os.path.isdir(images_dir):
+        raise BakeError(f"no such folder for the pictures: {images_dir}")
+    suns = [sun.name for sun in capture.find_suns(view_layer, context.evaluated_depsgraph_get(),
+                                                  settings.bake.sun_name)]
+    warnings = [f"material '{name}' emits light: its light counts in the renders"
+                for name in _emissive_materials(view_layer)]
+
+    def step(text):
+        if progress is not None:
+            progress(text)
+
+    seconds: dict[str, float] = {}
+    directory = tempfile.mkdtemp(prefix="indirect_spotlights_evaluate_")
+    try:
+        with evaluation_scene(scene) as temp:
+            tick = time.perf_counter()
+            step("ground truth (Cycles, 2 seeds)")
+            truth = render_truth(temp, view_layer.name, suns, settings, directory)
+            seconds["truth"] = time.perf_counter() - tick
+            tick = time.perf_counter()
+            step(f"bake ({settings.bake.mode}, {settings.bake.resolution}) and render")
+            baked = bake_and_render(temp, view_layer.name, settings.bake, truth, settings,
+                                    directory, eevee=settings.eevee)
+            seconds["baked"] = time.perf_counter() - tick
+            per_texel = None
+            reference = settings.reference_resolution
+            if settings.bake.mode == "texel" and reference == settings.bake.resolution:
+                per_texel = baked
+            elif reference > 0:
+                tick = time.perf_counter()
+                step(f"bake (one light per texel, {reference}) and render")
+                per_texel = bake_and_render(
+                    temp, view_layer.name, replace(settings.bake, mode="texel",
+                                                   resolution=reference),
+                    truth, settings, directory, eevee=False)
+                seconds["per_texel"] = time.perf_counter() - tick
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)
+    images = write_pictures(images_dir, truth, baked, per_texel) if images_dir else {}
+    seconds["total"] = time.perf_counter() - started
+    return Evaluation(settings=settings, camera=scene.camera.name,
+                      image_size=truth.image.shape[1::-1], truth=truth, baked=baked,
+                      per_texel=per_texel, seconds=seconds, images=images, warnings=warnings)
+
+
+def write_pictures(directory: str, truth: Truth, baked: BakeEvaluation,
+                   per_texel: BakeEvaluation | None) -> dict[str, str]:
+    """PNG pictures of an evaluation; returns their paths by name.
+
+    side_by_side: ground truth | one light per texel | baked (Cycles). eevee: ground truth |
+    baked (Cycles) | baked (EEVEE). difference_*: |a - b| with 0-0.5 of the display scale
+    remapped to black-white. All share one exposure (metrics.display_scale of the truth).
+    """
+    scale = metrics.display_scale(truth.image, truth.mask)
+    shown = lambda image: metrics.to_display(image * truth.mask[:, :, None], scale)  # noqa: E731
+    black = np.zeros(truth.image.shape, dtype=np.uint8)
+    texel_image = per_texel.cycles.image if per_texel else None
+    pictures = {
+        "side_by_side": metrics.side_by_side([
+            shown(truth.image), shown(texel_image) if texel_image is not None else black,
+            shown(baked.cycles.image)]),
+        "difference_baked": metrics.difference_image(baked.cycles.image, truth.image, scale),
+        "difference_truth_noise": metrics.difference_image(truth.second, truth.image, scale),
+    }
+    if texel_image is not None:
+        pictures["difference_per_texel"] = metrics.difference_image(texel_image, truth.image,
+                                                                    scale)
+        pictures["difference_baked_vs_per_texel"] = metrics.difference_image(
+            baked.cycles.image, texel_image, scale)
+    if baked.eevee is not None and baked.eevee.image is not None:
+        pictures["eevee"] = metrics.side_by_side([shown(truth.image), shown(baked.cycles.image),
+                                                  shown(baked.eevee.image)])
+        pictures["difference_eevee"] = metrics.difference_image(baked.eevee.image, truth.image,
+                                                                scale)
+    paths = {}
+    for name, pixels in pictures.items():
+        path = os.path.join(directory, f"{name}.png")
+        try:
+            png.write_png(path, pixels)
+        except OSError as error:
+            raise BakeError(f"cannot write {path}: {error.strerror}") from error
+        paths[name] = path
+    return paths

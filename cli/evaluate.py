@@ -1,0 +1,94 @@
+"""The `evaluate` command: measure the bake against the ground truth; saves no .blend."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+from . import EXIT_BAKE_FAILED, EXIT_OK, EXIT_USAGE, _CommandError, _open
+
+
+def _writable_folder(path: str) -> None:
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
+
+
+def _settings(args):
+    from ..bake.errors import BakeError
+    from ..bake.evaluate import EvaluateSettings
+    from ..bake.matching import MatchLimits
+    from ..bake.pipeline import BakeSettings
+
+    try:
+        return EvaluateSettings(
+            bake=BakeSettings(sun_name=args.sun, engine=args.engine.upper(),
+                              resolution=args.resolution, mode=args.mode,
+                              limits=MatchLimits(args.distance, args.direction, args.color,
+                                                 args.depth)),
+            image_px=args.size, truth_samples=args.samples, light_samples=args.samples,
+            eevee=not args.no_eevee, eevee_samples=args.eevee_samples,
+            eevee_max_lights=args.eevee_max_lights,
+            texel_resolution=args.texel_resolution,
+            light_noise=not args.no_light_noise).validated()
+    except (ValueError, BakeError) as error:
+        raise _CommandError(str(error), EXIT_USAGE) from error
+
+
+def _summary(evaluation) -> str:
+    baked, truth = evaluation.baked, evaluation.truth
+    error = baked.cycles.error
+    text = (f"Evaluated {baked.report.lights} lights: error {error.block_relative_l1:.1%} "
+            f"(4x4 blocks; ground-truth noise {truth.noise.block_relative_l1:.1%}), "
+            f"energy ratio {error.energy_ratio:.3f}")
+    if evaluation.per_texel is not None:
+        text += (f"; one light per texel: error "
+                 f"{evaluation.per_texel.cycles.error.block_relative_l1:.1%}")
+    if baked.eevee is not None and baked.eevee.error is not None:
+        text += f"; EEVEE error {baked.eevee.error.block_relative_l1:.1%}"
+    return text
+
+
+def evaluate_command(args, open_file: bool) -> int:
+    import bpy
+
+    from ..bake.errors import BakeError
+    from ..bake.evaluate import evaluate
+
+    if args.input:
+        _open(args.input)
+    elif open_file:
+        raise _CommandError("give the .blend file to evaluate", EXIT_USAGE)
+    if not args.json and not args.images:
+        raise _CommandError("give --json FILE and/or --images DIR", EXIT_USAGE)
+    if args.json:
+        _writable_folder(args.json)
+    settings = _settings(args)
+    images = os.path.abspath(args.images) if args.images else None
+    if images:
+        if os.path.exists(images) and not os.path.isdir(images):
+            raise _CommandError(f"--images {images} is a file, not a folder", EXIT_USAGE)
+        _writable_folder(images)
+        os.makedirs(images, exist_ok=True)
+
+    scene = bpy.context.scene
+    if args.scene:
+        scene = bpy.data.scenes.get(args.scene)
+        if scene is None:
+            raise _CommandError(f"no scene named '{args.scene}'", EXIT_USAGE)
+    view_layer = bpy.context.view_layer if scene == bpy.context.scene else scene.view_layers[0]
+    try:
+        with bpy.context.temp_override(scene=scene, view_layer=view_layer):
+            evaluation = evaluate(bpy.context, settings, images,
+                                  lambda text: print(f"indirect_spotlights: {text}",
+                                                     file=sys.stderr))
+    except BakeError as error:
+        raise _CommandError(str(error), EXIT_BAKE_FAILED) from error
+    for warning in evaluation.warnings:
+        print(f"indirect_spotlights: warning: {warning}", file=sys.stderr)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as stream:
+            json.dump(evaluation.as_dict(), stream, indent=2)
+    print(_summary(evaluation), file=sys.stderr)
+    return EXIT_OK

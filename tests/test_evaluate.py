@@ -1,0 +1,128 @@
+"""The evaluate command and the panel's Evaluate button on the Cornell box (CC BY 3.0,
+Williams College; see demo/cornell_box/copyright.txt), at a tiny size: real Cycles and EEVEE
+renders, figures in the JSON, pictures on disk, and the user's scene as it was."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import bpy
+import pytest
+
+from indirect_spotlights import cli
+from indirect_spotlights.bake import emit
+from indirect_spotlights.demo import cornell_box
+from indirect_spotlights.ui.panel import evaluation_lines
+
+TINY = ["--resolution", "32", "--texel-resolution", "64", "--size", "48", "--samples", "32",
+        "--eevee-samples", "2"]
+
+
+def _scene_state(scene):
+    """What evaluate must leave as it was: data-block counts, render settings, every lamp."""
+    render = scene.render
+    return {
+        "counts": {name: len(getattr(bpy.data, name)) for name in
+                   ("objects", "lights", "collections", "scenes", "worlds", "cameras",
+                    "materials", "meshes", "images")},
+        "render": (render.engine, render.resolution_x, render.resolution_y, render.filepath,
+                   render.film_transparent, scene.cycles.samples, scene.cycles.max_bounces),
+        "world": scene.world.name if scene.world else None,
+        "camera": scene.camera.name,
+        "lamps": sorted((ob.name, ob.hide_render, round(ob.data.energy, 6), tuple(ob.location))
+                        for ob in scene.objects if ob.type == "LIGHT"),
+        "collection": scene.indirect_spotlights.collection.name,
+        "passes": (bpy.context.view_layer.use_pass_diffuse_direct,
+                   bpy.context.view_layer.use_pass_diffuse_indirect),
+    }
+
+
+@pytest.fixture
+def baked_cornell(addon):
+    """The Cornell box with a bake of its own in it: evaluate must not touch those lights."""
+    scene = cornell_box.build()
+    scene.indirect_spotlights.resolution = 64
+    assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
+    assert len(emit.generated_lights(scene)) > 5
+    return scene
+
+
+def _finite_figures(figures):
+    assert set(figures) == {"relative_l1", "block_relative_l1", "relative_rmse", "energy_ratio"}
+    assert all(math.isfinite(value) and value >= 0.0 for value in figures.values()), figures
+
+
+def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell, tmp_path):
+    before = _scene_state(baked_cornell)
+    report, images = tmp_path / "evaluation.json", tmp_path / "pictures"
+    code = cli.execute_cli(["evaluate", "--json", str(report), "--images", str(images), *TINY])
+    assert code == 0
+    assert _scene_state(baked_cornell) == before
+
+    data = json.loads(report.read_text(encoding="utf-8"))
+    assert data["camera"] == "Camera" and data["suns"] == ["Sun"]
+    assert data["surface_pixels"] > 500
+    _finite_figures(data["truth"]["noise"])
+    assert len(data["truth"]["seconds"]) == 2
+    baked, texel = data["baked"], data["per_texel"]
+    assert baked["mode"] == "thesis" and texel["mode"] == "texel"
+    assert (baked["resolution"], texel["resolution"]) == (32, 64)
+    assert 5 <= baked["lights"] < texel["lights"] == texel["texels"]
+    for result in (baked["cycles"], texel["cycles"], baked["eevee"]):
+        _finite_figures(result["error"])
+        assert result["seconds"] > 0.0
+        assert set(result["within_truth_noise"]) == set(result["error"])
+    _finite_figures(baked["cycles"]["render_noise"])
+    assert texel["eevee"] is None  # the reference is a Cycles render only
+    assert set(baked["bake_seconds"]) == {"capture", "cluster", "emit", "total"}
+    assert set(data["seconds"]) == {"truth", "baked", "per_texel", "total"}
+    # One light per texel carries the RSM's flux in Blender's units, so the light the camera
+    # sees comes close to the path-traced bounce. Measured here: 1.078 (the truth's own energy
+    # noise: 0.5%). It is above 1 because a coarse texel's point light over-lights the faces
+    # right next to it (1.02 with a 256-texel RSM at 128 px, README "Accuracy and cost"). The
+    # band allows for that and still catches a unit error (x pi, x4, /4, a lost channel).
+    assert 0.85 < texel["cycles"]["error"]["energy_ratio"] < 1.15
+    # EEVEE's Diffuse Light pass of the same lights agrees with Cycles' in total.
+    assert baked["eevee"]["error"]["energy_ratio"] == pytest.approx(
+        baked["cycles"]["error"]["energy_ratio"], rel=0.15)
+
+    expected = {"side_by_side", "eevee", "difference_baked", "difference_per_texel",
+                "difference_baked_vs_per_texel", "difference_truth_noise", "difference_eevee"}
+    assert set(data["images"]) == expected
+    for name in expected:
+        path = images / f"{name}.png"
+        picture = bpy.data.images.load(str(path))  # Blender reads what we wrote
+        width, height = picture.size
+        assert height == 27 and width in (48, 3 * 48 + 8), (name, picture.size)
+        bpy.data.images.remove(picture)
+
+
+def test_evaluate_refuses_bad_input_in_one_line(addon, tmp_path, capsys):
+    cornell_box.build()
+    report = str(tmp_path / "never.json")
+    assert cli.execute_cli(["evaluate"]) == 2  # neither --json nor --images
+    assert cli.execute_cli(["evaluate", "--json", report, "--size", "2"]) == 2
+    bpy.data.objects.remove(bpy.data.objects["Camera"])
+    assert cli.execute_cli(["evaluate", "--json", report]) == 1
+    errors = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(errors) == 3 and "no camera" in errors[2]
+    assert not os.path.exists(report)
+
+
+def test_the_panels_evaluate_button_stores_the_figures(baked_cornell):
+    settings = baked_cornell.indirect_spotlights
+    settings.resolution = 32
+    lights_before = sorted(ob.name for ob in emit.generated_lights(baked_cornell))
+    assert not settings.eval_done
+    result = bpy.ops.indirect_spotlights.evaluate(image_px=32, samples=16)
+    assert result == {"FINISHED"}
+    assert settings.eval_done and settings.eval_resolution == 32 and settings.eval_lights > 5
+    assert 0.0 < settings.eval_error < 2.0 and 0.0 < settings.eval_noise < 1.0
+    assert 0.2 < settings.eval_energy_ratio < 2.0 and settings.eval_eevee_error > 0.0
+    assert sorted(ob.name for ob in emit.generated_lights(baked_cornell)) == lights_before
+    lines = evaluation_lines(settings)
+    assert any(line.startswith("error ") for line in lines)
+    # The last bake (the fixture's, at 64) gives the estimate of the next step.
+    assert lines[-1].startswith("Next step, res 128: ~") and "(estimate)" in lines[-1]
