@@ -31,11 +31,16 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    # The bpy 4.2 module segfaults at interpreter exit once the add-on's properties were
-    # registered (see bake/versions.py); end the run here, after the summary, with its status.
+    # The bpy module's own teardown at interpreter exit is fragile: 4.2 segfaults once the
+    # add-on's properties were registered (see bake/versions.py), and 4.5 was seen to hang in
+    # its leak detector after the whole suite (each half alone exits cleanly). End the run
+    # here, after the summary and the exit handlers, with pytest's status.
+    import atexit
+    import os
     import sys
 
-    if "bpy" in sys.modules:
-        from indirect_spotlights.bake.versions import exit_code_for_bpy_module
-
-        exit_code_for_bpy_module(_exit_status[0])
+    if "bpy" in sys.modules and not sys.modules["bpy"].app.binary_path:
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_exit_status[0])
