@@ -30,7 +30,7 @@ import numpy as np
 from . import capture, emit, exr, metrics, png
 from .errors import BakeError
 from .pipeline import BakeReport, BakeSettings, bake
-from .versions import eevee_engine_id
+from .versions import eevee_engine_id, use_multilayer_exr
 
 EEVEE_MAX_LIGHTS = 4096
 """EEVEE shows at most this many lights at once (Blender 4.2 release notes)."""
@@ -224,7 +224,7 @@ def _configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], p
     render.film_transparent = True
     render.filepath = path
     image = render.image_settings
-    image.file_format = "OPEN_EXR_MULTILAYER"
+    use_multilayer_exr(image)
     image.color_depth = "32"
     image.exr_codec = "ZIP"
     layer = scene.view_layers[layer_name]
