@@ -162,11 +162,11 @@ def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
     return np.concatenate(corners)
 
 
-def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunCamera,
-                      engine: str, filepath: str) -> None:
-    render = scene.render
-    render.engine = "CYCLES" if engine == "CYCLES" else eevee_engine_id(bpy.app.version)
-    render.resolution_x, render.resolution_y = camera.width, camera.height
+def plain_exr_output(render: bpy.types.RenderSettings, size: tuple[int, int],
+                     filepath: str) -> None:
+    """Render settings of a temporary scene for a raw 32-bit multilayer EXR of every pass at
+    exactly `size` pixels: no border, motion blur, stereo, compositor or sequencer."""
+    render.resolution_x, render.resolution_y = size
     render.resolution_percentage = 100
     render.pixel_aspect_x = render.pixel_aspect_y = 1.0
     render.use_border = False
@@ -175,12 +175,18 @@ def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunC
     render.use_compositing = False
     render.use_sequencer = False
     render.film_transparent = True
-    render.filter_size = 0.01  # one sample at each texel's centre
     render.filepath = filepath
-    settings = render.image_settings
-    use_multilayer_exr(settings)
-    settings.color_depth = "32"
-    settings.exr_codec = "ZIP"
+    use_multilayer_exr(render.image_settings)
+    render.image_settings.color_depth = "32"
+
+
+def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunCamera,
+                      engine: str, filepath: str) -> None:
+    render = scene.render
+    render.engine = "CYCLES" if engine == "CYCLES" else eevee_engine_id(bpy.app.version)
+    plain_exr_output(render, (camera.width, camera.height), filepath)
+    render.filter_size = 0.01  # one sample at each texel's centre
+    render.image_settings.exr_codec = "ZIP"
     if engine == "CYCLES":
         cycles = scene.cycles
         cycles.samples = 1

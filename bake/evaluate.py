@@ -30,7 +30,7 @@ import numpy as np
 from . import capture, emit, exr, metrics, png
 from .errors import BakeError
 from .pipeline import BakeReport, BakeSettings, bake
-from .versions import eevee_engine_id, use_multilayer_exr
+from .versions import eevee_engine_id
 
 EEVEE_MAX_LIGHTS = 4096
 """EEVEE shows at most this many lights at once (Blender 4.2 release notes)."""
@@ -212,21 +212,9 @@ def image_size(render: bpy.types.RenderSettings, image_px: int) -> tuple[int, in
 
 def _configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], path: str) -> None:
     render = scene.render
-    render.resolution_x, render.resolution_y = size
-    render.resolution_percentage = 100
-    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    render.use_border = False
-    render.use_motion_blur = False
-    render.use_multiview = False
-    render.use_compositing = False
-    render.use_sequencer = False
+    capture.plain_exr_output(render, size, path)
     render.use_simplify = False
-    render.film_transparent = True
-    render.filepath = path
-    image = render.image_settings
-    use_multilayer_exr(image)
-    image.color_depth = "32"
-    image.exr_codec = "ZIP"
+    render.image_settings.exr_codec = "ZIP"
     layer = scene.view_layers[layer_name]
     layer.samples = 0  # no per-layer sample override
     layer.use_pass_z = True
