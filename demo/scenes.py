@@ -15,8 +15,10 @@ from mathutils import Vector
 
 
 def diffuse_material(name: str, rgb) -> bpy.types.Material:
+    """A pure Diffuse BSDF: its Diffuse Color pass is exactly `rgb`."""
     material = bpy.data.materials.new(name)
-    material.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # 5.0 gives every new material a node tree
+        material.use_nodes = True
     nodes = material.node_tree.nodes
     nodes.clear()
     bsdf = nodes.new("ShaderNodeBsdfDiffuse")

@@ -9,7 +9,8 @@ from mathutils import Vector
 
 
 def diffuse_material(name: str, rgb) -> bpy.types.Material:
-    """A pure Diffuse BSDF: its Diffuse Color pass is exactly `rgb`."""
+    """A pure Diffuse BSDF: its Diffuse Color pass is exactly `rgb`. (demo/scenes.py has the
+    same; this copy stays because the install test runs builders without the checkout.)"""
     material = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):  # 5.0 gives every new material a node tree
         material.use_nodes = True
