@@ -12,6 +12,7 @@ import bpy
 import numpy as np
 
 from . import capture, clustering, emit, ownership
+from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
 from .rsm import ReflectiveShadowMap, texture_smoothed_flux
@@ -77,6 +78,8 @@ class BakeReport:
     suns: list[dict]
     blender_version: str
     kept_lights: int = 0
+    decisions: list[dict] = field(default_factory=list)
+    """What the bake decided to simulate and why: Decision.as_dict() each."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -88,6 +91,9 @@ class BakeReport:
         kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
         return (f"Baked {self.lights} lights from {self.texels} texels "
                 f"in {self.seconds['total']:.2f} s{kept}")
+
+    def decision_lines(self) -> list[str]:
+        return [Decision(**decision).line() for decision in self.decisions]
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -188,6 +188,8 @@ def _bake_command(args, open_file: bool) -> int:
             os.remove(args.json)
         raise _CommandError(f"cannot save {output}: {_first_line(error)}", EXIT_BAKE_FAILED)
     if not args.quiet:
+        for line in report.decision_lines():
+            print(f"indirect_spotlights: decided {line}", file=sys.stderr)
         print(f"indirect_spotlights: {report.summary()}; wrote {output}", file=sys.stderr)
     return EXIT_OK
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty,
-                       IntProperty, PointerProperty)
+                       IntProperty, PointerProperty, StringProperty)
 
 from ..bake import emit
 from ..bake.matching import MatchLimits
@@ -140,6 +140,9 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     last_emit_s: FloatProperty(name="Emit Seconds", default=0.0, unit="TIME_ABSOLUTE")
     last_resolution: IntProperty(name="Baked Resolution", default=0)
     last_mode: EnumProperty(name="Baked Mode", items=_MODE_ITEMS, default="thesis")
+    last_decisions: StringProperty(
+        name="Decisions", default="",
+        description="What the last bake decided to simulate and why, one line each")
     # The last evaluation (bake/evaluate.py); relative figures, see bake/metrics.py.
     eval_done: BoolProperty(name="Evaluated", default=False)
     eval_error: FloatProperty(
@@ -183,6 +186,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_emit_s = report.seconds["emit"]
         self.last_resolution = report.settings["resolution"]
         self.last_mode = report.settings["mode"]
+        self.last_decisions = "\n".join(report.decision_lines())
 
     def store_evaluation(self, evaluation) -> None:
         """Keep an evaluation's headline figures (bake.evaluate.Evaluation) for the panel."""

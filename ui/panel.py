@@ -82,6 +82,8 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
                 box.label(text=f"Limits scaled to the level: distance "
                                f"{settings.last_distance_m:.3g} m, depth "
                                f"{settings.last_depth_m:.3g} m")
+            for line in settings.last_decisions.splitlines():
+                box.label(text=line, icon="INFO")
         lights = generated_lights(context.scene)
         kept = sum(1 for ob in lights if ob.indirect_spotlight.keep or is_edited(ob))
         box.label(text=f"{len(lights)} generated lights, {kept} kept or edited")
