@@ -98,16 +98,23 @@ def aggregate(labels: np.ndarray, positions_m: np.ndarray, normals: np.ndarray,
     )
 
 
-class _SortedTexels:
-    """The texels sorted by cell, laid out so that one matrix product tests a whole slice.
+Sampler = tuple
+"""A sampler as nine floats: position (m, about the texels' centre), unit direction, chroma."""
 
-    Each texel's row is [p, n, c, |p|², |c|²] (p position, n normal, c chroma). For a
-    sampler (p_s, n_s, c_s) the product with four weight columns gives
+
+class _SortedTexels:
+    """The texels sorted by cell, laid out so that one matrix product tests a whole block.
+
+    Each texel's column holds [p, n, c, |p|², |c|², flux, 1] (p position, n normal, c
+    chroma; 15 rows). For a sampler (p_s, n_s, c_s) the product of five weight rows with the
+    first eleven gives
         |p|² - 2 p.p_s   (< distance² - |p_s|²)
-        p.n_s            (within depth of p_s.n_s)
-        n.n_s            (> 1 - direction)
+        p.n_s, -p.n_s    (< p_s.n_s + depth, < depth - p_s.n_s)
+        -n.n_s           (< direction - 1)
         |c|² - 2 c.c_s   (< colour² - |c_s|²)
-    so the four thesis tests become two comparisons against per-column bounds.
+    so the four thesis tests become one comparison against five bounds, and one product of
+    all fifteen rows with the match mask sums the matches' positions, normals, flux and
+    count.
     """
 
     def __init__(self, positions_m, normals, flux_w, limits: MatchLimits):
@@ -115,87 +122,121 @@ class _SortedTexels:
         # cancellation is relative to the level's size, not to its distance from the origin.
         if len(positions_m):
             positions_m = positions_m - positions_m.mean(axis=0)
-        # Cells of half the distance limit: a query reads about 2.5 x 2.5 cells instead of
-        # 3 x 3 per layer, so fewer candidates fail the distance test.
+        # Cells of half the distance limit: a block's cells overhang its ball less.
         self.index = CellIndex(positions_m, limits.distance_m / 2.0)
         order = self.index.order
         n = len(order)
-        # Feature-major layouts (k, n): the per-query product, comparisons and masked sums
-        # run along contiguous rows, several times faster than over (n, k) rows of 9-11.
-        self.summands = np.empty((9, n))    # [position | normal | flux] per texel, sorted
-        np.take(positions_m.T, order, axis=1, out=self.summands[0:3])
-        np.take(normals.T, order, axis=1, out=self.summands[3:6])
-        np.take(flux_w.T, order, axis=1, out=self.summands[6:9])
-        length = np.sqrt(np.einsum("ij,ij->j", self.summands[6:9], self.summands[6:9]))
-        chroma = np.divide(self.summands[6:9], length, out=np.zeros((3, n)), where=length > 0)
-        self.features = np.empty((11, n))   # [position | normal | chroma | |p|² | |c|²]
-        self.features[0:6] = self.summands[0:6]
-        self.features[6:9] = chroma
-        self.features[9] = np.einsum("ij,ij->j", self.summands[0:3], self.summands[0:3])
-        self.features[10] = np.einsum("ij,ij->j", chroma, chroma)
+        # Feature-major (15, n): the product, comparison and masked sums run along
+        # contiguous rows, several times faster than over (n, 15) rows.
+        self.rows = np.empty((15, n))
+        np.take(positions_m.T, order, axis=1, out=self.rows[0:3])
+        np.take(normals.T, order, axis=1, out=self.rows[3:6])
+        np.take(flux_w.T, order, axis=1, out=self.rows[11:14])
+        flux = self.rows[11:14]
+        length = np.sqrt(np.einsum("ij,ij->j", flux, flux))
+        np.divide(flux, length, out=self.rows[6:9], where=length > 0)
+        self.rows[6:9, length <= 0] = 0.0
+        self.rows[9] = np.einsum("ij,ij->j", self.rows[0:3], self.rows[0:3])
+        self.rows[10] = np.einsum("ij,ij->j", self.rows[6:9], self.rows[6:9])
+        self.rows[14] = 1.0
         self.limits = limits
 
-    def texel_sampler(self, at: int):
-        """A single texel as a sampler: (position, direction, chroma)."""
-        return self.summands[0:3, at], self.summands[3:6, at], self.features[6:9, at]
+    def texel_sampler(self, at: int) -> Sampler:
+        """A single texel (sorted index `at`) as a sampler."""
+        return tuple(self.rows[0:9, at].tolist())
 
     @staticmethod
-    def sampler_of(sums: np.ndarray, count: int, fallback_normal: np.ndarray):
-        """Aggregate of matched texels from their sums (9,) [sum p, sum n, sum flux]: (mean
-        position, normalised normal sum, chroma of the summed flux)."""
+    def sampler_of(sums: list, fallback_normal: tuple) -> Sampler:
+        """The aggregate of matched texels from their row sums (15 floats): mean position,
+        normalised normal sum (or fallback_normal (3 floats) if it vanishes), chroma of the
+        summed flux."""
         # Three-element vectors: Python arithmetic beats NumPy's per-call cost here.
-        nx, ny, nz, fr, fg, fb = sums[3:9].tolist()
+        sx, sy, sz, nx, ny, nz = sums[0:6]
+        fr, fg, fb = sums[11:14]
+        count = sums[14]
         normal_length = math.sqrt(nx * nx + ny * ny + nz * nz)
-        direction = (np.array([nx, ny, nz]) / normal_length if normal_length > 1e-12
-                     else fallback_normal)
+        direction = ((nx / normal_length, ny / normal_length, nz / normal_length)
+                     if normal_length > 1e-12 else fallback_normal)
         flux_length = math.sqrt(fr * fr + fg * fg + fb * fb)
-        chroma = (np.array([fr, fg, fb]) / flux_length if flux_length > 0.0 else np.zeros(3))
-        return sums[0:3] / count, direction, chroma
+        chroma = ((fr / flux_length, fg / flux_length, fb / flux_length)
+                  if flux_length > 0.0 else (0.0, 0.0, 0.0))
+        return (sx / count, sy / count, sz / count) + direction + chroma
 
-    def _weights_and_bounds(self, sampler):
-        position, direction, chroma = sampler
+    def _weights_and_bounds(self, sampler: Sampler):
+        """(5, 11) weights, (5, 1) upper bounds and |p_s|²: a texel matches when every row
+        of weights @ rows[0:11] is below its bound (see the class docstring)."""
+        px, py, pz, dx, dy, dz, cr, cg, cb = sampler
         limits = self.limits
-        weights = np.zeros((4, 11))
-        weights[0, 0:3] = -2.0 * position
-        weights[0, 9] = 1.0
-        weights[1, 0:3] = direction
-        weights[2, 3:6] = direction
-        weights[3, 6:9] = -2.0 * chroma
-        weights[3, 10] = 1.0
-        depth = position @ direction
-        lower = np.array([-np.inf, depth - limits.depth_m, 1.0 - limits.direction, -np.inf])
-        upper = np.array([limits.distance_m ** 2 - position @ position, depth + limits.depth_m,
-                          np.inf, limits.color ** 2 - chroma @ chroma])
-        return weights, lower, upper
+        weights = np.array([
+            [-2.0 * px, -2.0 * py, -2.0 * pz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [dx, dy, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [-dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, -dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0 * cr, -2.0 * cg, -2.0 * cb, 0.0, 1.0]])
+        depth = px * dx + py * dy + pz * dz
+        position2 = px * px + py * py + pz * pz
+        upper = np.array([[limits.distance_m ** 2 - position2], [depth + limits.depth_m],
+                          [limits.depth_m - depth], [limits.direction - 1.0],
+                          [limits.color ** 2 - (cr * cr + cg * cg + cb * cb)]])
+        return weights, upper, position2
 
-    def matches(self, sampler, skip: np.ndarray | None = None, want_sums: bool = True):
-        """The texels that match `sampler`: sorted indices (m,), their squared distances
-        (m,) in m², and (with want_sums) their sums (9,) of position, normal and flux.
-        Texels flagged in `skip` (n,) bool are left out."""
-        weights, lower, upper = self._weights_and_bounds(sampler)
-        position2 = sampler[0] @ sampler[0]
-        found, distances = [], []
-        sums = np.zeros(9)
-        for start, stop in self.index.slices_near(sampler[0], self.limits.distance_m):
-            dots = weights @ self.features[:, start:stop]
-            ok = dots[0] < upper[0]
-            ok &= dots[1] > lower[1]
-            ok &= dots[1] < upper[1]
-            ok &= dots[2] > lower[2]
-            ok &= dots[3] < upper[3]
-            if skip is not None:
-                ok &= ~skip[start:stop]
-            hits = np.flatnonzero(ok)
-            if len(hits) == 0:
-                continue
-            if want_sums:
-                # Summing through the mask reads the slice in place instead of gathering.
-                sums += self.summands[:, start:stop] @ ok.astype(np.float64)
-            found.append(hits + start)
-            distances.append(dots[0, hits] + position2)
-        if not found:
-            return np.empty(0, dtype=np.int64), np.empty(0), sums
-        return np.concatenate(found), np.concatenate(distances), sums
+    def block_near(self, centre: Sampler, radius_m: float,
+                   used: np.ndarray | None = None) -> "_Block":
+        """The texels within radius_m of the position of `centre`, copied into one
+        contiguous block, less those flagged in `used` (n,) bool, sorted order."""
+        cx, cy, cz = centre[0:3]
+        indices = self.index.indices_near((cx, cy, cz), radius_m)
+        if used is not None:
+            indices = indices[~used[indices]]
+        # Only the ball: the cells' corners would be tested by every query of the block.
+        position = self.rows[0:3].take(indices, axis=1)
+        distance2 = self.rows[9].take(indices) - 2.0 * (cx * position[0] + cy * position[1]
+                                                         + cz * position[2])
+        indices = indices[distance2 <= radius_m * radius_m - (cx * cx + cy * cy + cz * cz)]
+        return _Block(cx, cy, cz, radius_m, self.rows.take(indices, axis=1), indices)
+
+    def match_mask(self, sampler: Sampler, block: "_Block") -> tuple[np.ndarray, list]:
+        """Which texels of `block` match `sampler` (the block must cover its distance
+        limit): mask (m,) bool, and the matches' row sums (15 floats; the last is their
+        count)."""
+        weights, upper, _ = self._weights_and_bounds(sampler)
+        ok = np.less(weights @ block.rows[0:11], upper).all(axis=0)
+        return ok, (block.rows @ ok.astype(np.float64)).tolist()
+
+    def matches(self, sampler: Sampler) -> tuple[np.ndarray, np.ndarray]:
+        """Every texel, used or not, that matches `sampler`: sorted indices (m,) and squared
+        distances (m,), m²."""
+        indices = self.index.indices_near(sampler, self.limits.distance_m)
+        weights, upper, position2 = self._weights_and_bounds(sampler)
+        dots = weights @ self.rows[0:11].take(indices, axis=1)
+        hits = np.flatnonzero(np.less(dots, upper).all(axis=0))
+        return indices[hits], dots[0, hits] + position2
+
+
+@dataclass(frozen=True)
+class _Block:
+    """The texels of _SortedTexels within radius_m of (x, y, z), less the ones used when
+    the block was made: rows (15, m) as _SortedTexels.rows, indices (m,) their sorted-order
+    indices."""
+
+    x: float
+    y: float
+    z: float
+    radius_m: float
+    rows: np.ndarray
+    indices: np.ndarray
+
+    def covers(self, sampler: Sampler, radius_m: float) -> bool:
+        """Whether every texel within radius_m of the sampler's position is in the block."""
+        dx, dy, dz = sampler[0] - self.x, sampler[1] - self.y, sampler[2] - self.z
+        return math.sqrt(dx * dx + dy * dy + dz * dz) + radius_m <= self.radius_m
+
+
+BLOCK_REACH = 1.5
+"""A seed's refinement copies the unused texels within this many distance limits of the
+seed once; its test samplers (means of matches, which drift little) are matched within that
+block until one leaves it. One copy per seed costs less than a cell search per test
+sampler."""
 
 
 def _next_unused(used: np.ndarray, start: int, chunk: int = 4096) -> int:
@@ -251,38 +292,46 @@ def thesis_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.
     owner = np.full(n, -1, dtype=np.int64)
     samplers = []
 
+    # Aggregation (closest matching sampler, ties to the earlier one) needs only the
+    # samplers, which are final once made: each updates the texels' closest as it is made.
+    best_distance2 = np.full(n, np.inf)
+    closest = np.full(n, -1, dtype=np.int64)
+    distance_m = limits.distance_m
+    reach_m = BLOCK_REACH * distance_m
     seed, done = 0, 0
     while True:
         seed = _next_unused(used_input, seed)
         if seed >= n:
             break
-        at = rank[seed]
-        seed_normal = texels.summands[3:6, at]
+        at = int(rank[seed])
         # The seed matches itself (all four tests are 0), so no match set is empty.
-        matches, _, sums = texels.matches(texels.texel_sampler(at), skip=used)
+        sampler = texels.texel_sampler(at)
+        seed_normal = sampler[3:6]
+        block = texels.block_near(sampler, reach_m, used)
+        mask, sums = texels.match_mask(sampler, block)
+        matches = block.indices[mask]
         while True:
-            test = texels.sampler_of(sums, len(matches), seed_normal)
-            test_matches, _, test_sums = texels.matches(test, skip=used)
-            if len(test_matches) <= len(matches):
+            test = texels.sampler_of(sums, seed_normal)
+            if not block.covers(test, distance_m):
+                block = texels.block_near(test, reach_m, used)
+            mask, test_sums = texels.match_mask(test, block)
+            if test_sums[14] <= sums[14]:
                 break
-            matches, sums = test_matches, test_sums
-        samplers.append(texels.sampler_of(sums, len(matches), seed_normal))
-        owner[matches] = len(samplers) - 1
+            matches, sums = block.indices[mask], test_sums
+        sampler = texels.sampler_of(sums, seed_normal)
+        number = len(samplers)
+        samplers.append(sampler)
+        owner[matches] = number
         used[matches] = True
         used_input[order[matches]] = True
-        done += len(matches)
-        yield 0.5 * done / n
-
-    # Aggregation: closest matching sampler, ties to the earlier sampler.
-    best_distance2 = np.full(n, np.inf)
-    labels = owner
-    for number, sampler in enumerate(samplers):
-        near, distance2, _ = texels.matches(sampler, want_sums=False)
+        near, distance2 = texels.matches(sampler)
         closer = distance2 < best_distance2[near]
         best_distance2[near[closer]] = distance2[closer]
-        labels[near[closer]] = number
-        if number % 64 == 0:
-            yield 0.5 + 0.5 * number / len(samplers)
+        closest[near[closer]] = number
+        done += len(matches)
+        yield done / n
+    # A texel that matches no final sampler stays with the one that claimed it.
+    labels = np.where(closest >= 0, closest, owner)
     # Samplers that every texel left for a closer one emit nothing: renumber compactly,
     # keeping the samplers' order, and return to input order.
     kept = np.bincount(labels, minlength=len(samplers)) > 0

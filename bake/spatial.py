@@ -32,6 +32,8 @@ class CellIndex:
         keys = self._key(cells)
         self.order = np.argsort(keys, kind="stable")
         self._sorted_keys = keys[self.order]
+        self._origin = tuple(float(value) for value in self.origin_m)
+        self._dim_list = tuple(int(value) for value in self._dims)
 
     def _cells(self, points_m: np.ndarray) -> np.ndarray:
         return np.floor((points_m - self.origin_m) / self.cell_size_m).astype(np.int64)
@@ -79,3 +81,40 @@ class CellIndex:
             else:
                 ranges.append((start, stop))
         return ranges
+
+    def indices_near(self, point_m, radius_m: float) -> np.ndarray:
+        """Sorted-order indices (m,) int64, ascending, of every point in a cell within
+        radius_m of point_m (3 floats): every point within radius_m, and some farther."""
+        cell = self.cell_size_m
+        ox, oy, oz = self._origin
+        nx, ny, nz = self._dim_list
+        lx, ly, lz = ((point_m[0] - ox) / cell, (point_m[1] - oy) / cell,
+                      (point_m[2] - oz) / cell)
+        reach = radius_m / cell
+        x0, x1 = max(math.floor(lx - reach), 0), min(math.floor(lx + reach), nx - 1)
+        y0, y1 = max(math.floor(ly - reach), 0), min(math.floor(ly + reach), ny - 1)
+        z0, z1 = max(math.floor(lz - reach), 0), min(math.floor(lz + reach), nz - 1)
+        if x1 < x0 or y1 < y0 or z1 < z0:
+            return np.empty(0, dtype=np.int64)
+        # Plain Python on a few dozen columns costs less than NumPy's per-call overhead.
+        reach2 = reach * reach
+        gaps_y = [(cy, max(cy - ly, ly - cy - 1.0, 0.0) ** 2) for cy in range(y0, y1 + 1)]
+        bounds = []
+        for cx in range(x0, x1 + 1):
+            gap_x2 = max(cx - lx, lx - cx - 1.0, 0.0) ** 2
+            row = cx * ny
+            bounds.extend((row + cy) * nz for cy, gap_y2 in gaps_y if gap_x2 + gap_y2 <= reach2)
+        columns = np.array(bounds, dtype=np.int64)
+        # One search for both ends: keys are integers, so a column's run ends before the
+        # first key of at least its last cell's key + 1.
+        edges = np.searchsorted(self._sorted_keys,
+                                np.concatenate((columns + z0, columns + (z1 + 1))))
+        starts = edges[:len(columns)]
+        lengths = edges[len(columns):] - starts
+        total = int(lengths.sum())
+        if total == 0:
+            return np.empty(0, dtype=np.int64)
+        # Concatenated ranges [start, start + length) without a Python loop: a running count
+        # shifted by each range's start less the points before it.
+        shift = starts - (np.cumsum(lengths) - lengths)
+        return np.arange(total) + np.repeat(shift, lengths)

@@ -351,15 +351,14 @@ def _strip():
 def test_refinement_of_the_first_sampler_by_hand(monkeypatch):
     positions, normals, flux, _ = _strip()
     calls = []
-    original = clustering._SortedTexels.matches
+    original = clustering._SortedTexels.match_mask
 
-    def spy(self, sampler, skip=None, want_sums=True):
-        found = original(self, sampler, skip, want_sums)
-        if skip is not None:  # refinement queries; aggregation queries pass no skip mask
-            calls.append(sorted(self.index.order[found[0]].tolist()))
-        return found
+    def spy(self, sampler, block):  # refinement queries; aggregation uses matches()
+        mask, sums = original(self, sampler, block)
+        calls.append(sorted(self.index.order[block.indices[mask]].tolist()))
+        return mask, sums
 
-    monkeypatch.setattr(clustering._SortedTexels, "matches", spy)
+    monkeypatch.setattr(clustering._SortedTexels, "match_mask", spy)
     thesis_labels(positions, normals, flux, MatchLimits())
     # The unused matches of each sampler in turn: the seed, then each test sampler; the
     # last set (0..12) repeats when the test sampler does not win.

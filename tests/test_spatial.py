@@ -162,3 +162,22 @@ def test_brute_force_helper_is_strict():
     points = np.array([[1.0, 0, 0], [0.5, 0, 0]])
     np.testing.assert_array_equal(_brute_within(points, np.zeros(3), 1.0), [1])
     assert math.isclose(np.linalg.norm(points[0]), 1.0)
+
+
+@pytest.mark.parametrize("seed,offset,extent,cell", CLOUDS)
+@pytest.mark.parametrize("radius_cells", [0.5, 1.0, 2.0, 3.0])
+def test_indices_near_holds_every_point_within_the_radius(seed, offset, extent, cell,
+                                                          radius_cells):
+    rng = np.random.default_rng(seed)
+    points = np.asarray(offset) + rng.uniform(0.0, extent, size=(3000, 3))
+    points[:1500, 2] = points[0, 2]   # half on one plane, as a level's floor
+    index = CellIndex(points, cell)
+    radius = radius_cells * cell
+    for query in list(points[::211]) + [points.min(axis=0) - cell, points.max(axis=0) + 5 * cell]:
+        got = index.indices_near(tuple(query.tolist()), radius)
+        assert got.dtype == np.int64 and np.all(np.diff(got) > 0)
+        original = index.order[got]
+        assert set(_brute_within(points, query, radius).tolist()) <= set(original.tolist())
+        if len(got):  # only the cells the radius reaches: within radius + a cell diagonal
+            farthest = np.abs(points[original] - query).max()
+            assert farthest <= radius + cell * (1.0 + 1e-9)
