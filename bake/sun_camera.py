@@ -1,7 +1,10 @@
 """Fit an orthographic camera along a sun to the geometry it can light. Pure NumPy, no bpy.
 
-The camera takes the sun lamp's own orientation (its local -Z is the light's direction), so
-there is no up-vector to choose and no degeneracy for a sun straight down.
+The camera looks along the sun lamp's local -Z (the light's direction) and starts from the
+lamp's own roll, so there is no up-vector to choose and no degeneracy for a sun straight
+down. It then turns about the view axis to the roll that frames the level in the smallest
+square (ROLL_GAIN): spinning a sun about its own axis changes nothing it lights, and should
+not waste up to half the map on empty corners.
 """
 
 from __future__ import annotations
@@ -9,6 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+ROLL_STEPS = 360
+"""Rolls tried over a quarter turn (every 0.25 degrees): a square frame repeats after 90."""
+ROLL_GAIN = 0.99
+"""Another roll replaces the lamp's own only when it frames the level in a square this much
+smaller or less (1 %): ties and float noise keep the lamp's roll, so a bake does not flip
+between equally good frames."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +91,7 @@ def fit_sun_camera(corners_m: np.ndarray, sun_rotation: np.ndarray, resolution: 
         raise ValueError(f"resolution must be at least 1, got {resolution}")
     rotation = _orthonormal(np.asarray(sun_rotation, dtype=np.float64))
     centre = corners_m.mean(axis=0)
+    rotation = rotation @ _roll_matrix(_best_roll((corners_m - centre) @ rotation[:, 0:2]))
     local = (corners_m - centre) @ rotation  # columns: right, up, backward
     lo, hi = local.min(axis=0), local.max(axis=0)
     extent = hi - lo
@@ -114,6 +126,26 @@ def render_origin(corners_m: np.ndarray) -> np.ndarray:
     span_m = float(np.max(np.ptp(corners_m, axis=0)))
     step_m = 2.0 ** np.ceil(np.log2(max(span_m, 2.0 ** -20)))
     return np.round(corners_m.mean(axis=0) / step_m) * step_m
+
+
+def _best_roll(points_xy: np.ndarray) -> float:
+    """Roll (radians, [0, pi/2)) about the view axis whose axis-aligned frame of points_xy
+    (m, 2), image-plane coordinates in metres, has the shortest longer side; 0 unless
+    another roll beats it by ROLL_GAIN."""
+    angles = np.arange(ROLL_STEPS) * (0.5 * np.pi / ROLL_STEPS)
+    cos, sin = np.cos(angles), np.sin(angles)
+    x, y = points_xy[:, 0:1], points_xy[:, 1:2]      # (m, 1) against (steps,)
+    across = x * cos + y * sin                         # (m, steps)
+    down = y * cos - x * sin
+    side = np.maximum(np.ptp(across, axis=0), np.ptp(down, axis=0))
+    best = int(np.argmin(side))
+    return float(angles[best]) if side[best] < ROLL_GAIN * side[0] else 0.0
+
+
+def _roll_matrix(angle: float) -> np.ndarray:
+    """(3, 3) rotation by `angle` radians about the camera's own backward (local Z) axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _orthonormal(rotation: np.ndarray) -> np.ndarray:

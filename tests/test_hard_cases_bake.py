@@ -174,6 +174,25 @@ def test_sun_straight_down_has_no_up_vector_degeneracy(empty_scene, rotation_deg
                                atol=1e-6)
 
 
+def test_spinning_the_sun_about_its_axis_keeps_every_texel(empty_scene):
+    """Spinning a sun lamp about its own axis changes nothing it lights, so it must not change
+    the bake either: the camera turns to frame the level edge-on, not the lamp's spin (spun
+    37°, a camera that followed the lamp would spread the square over a frame 1.4 x wider,
+    half the texels)."""
+    builders.plane(empty_scene, "Floor", size=4.0, rgb=(0.5, 0.5, 0.5))
+    sun = builders.sun(empty_scene, strength=3.0)
+    sun.rotation_mode = "XYZ"
+    counts = []
+    for spin_deg in (0.0, 37.0):
+        sun.rotation_euler = (0.0, 0.0, math.radians(spin_deg))
+        report = bake(bpy.context, BakeSettings(resolution=64))
+        counts.append(report.texels)
+        texel_m = report.suns[0]["texel_size_m"]
+        assert texel_m == pytest.approx(4.0 / 62, rel=1e-3)
+    assert counts[0] == 62 * 62
+    assert counts[1] == pytest.approx(counts[0], rel=0.01)
+
+
 def _baking_fails(match):
     with pytest.raises(BakeError, match=match):
         bake(bpy.context, BakeSettings(resolution=32))

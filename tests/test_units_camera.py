@@ -188,7 +188,10 @@ def test_arbitrary_rotation_with_scale_in_the_matrix():
         matrix = rotation @ scale  # a lamp's matrix_world.to_3x3(): rotation then local scale
         corners = box_corners([100.0, -40.0, 3.0], [130.0, -10.0, 25.0])
         camera = fit_sun_camera(corners, matrix, 200)
-        np.testing.assert_allclose(camera.rotation, rotation, atol=1e-12)
+        # The lamp's view axis; its roll only turned about that axis.
+        roll = rotation.T @ camera.rotation
+        np.testing.assert_allclose(roll[2], [0, 0, 1], atol=1e-12)
+        np.testing.assert_allclose(roll[:, 2], [0, 0, 1], atol=1e-12)
         check_camera(camera, corners, 200, -rotation[:, 2])
 
 
@@ -264,3 +267,29 @@ def test_fit_rejects_empty_or_non_finite_corners(corners):
 def test_fit_rejects_resolution_below_one(resolution):
     with pytest.raises(ValueError):
         fit_sun_camera(box_corners([0, 0, 0], [1, 1, 1]), np.eye(3), resolution)
+
+
+@pytest.mark.parametrize("spin_degrees", [0.0, 10.0, 30.0, 45.0, 60.0, 89.0, 135.0])
+def test_spinning_the_sun_about_its_axis_keeps_the_frame(spin_degrees):
+    # A 20 x 8 m level turned 30 degrees on the ground, the sun 50 degrees high: whatever the
+    # lamp's spin about its own axis, the frame is the level's smallest square (within the
+    # 1 % that keeps the lamp's roll and the 0.25-degree roll steps).
+    level = box_corners([-10, -4, 0], [10, 4, 3]) @ rotation_about([0, 0, 1], 0.5236).T
+    tilt = rotation_about([1, 0, 0], math.radians(40.0))
+    spun = tilt @ rotation_about([0, 0, 1], math.radians(spin_degrees))
+    camera = fit_sun_camera(level, spun, 256)
+    check_camera(camera, level, 256, -tilt[:, 2])
+    sizes = [fit_sun_camera(level, tilt @ rotation_about([0, 0, 1], math.radians(a)), 256)
+             .texel_size_m for a in np.arange(0.0, 180.0, 0.5)]
+    assert camera.texel_size_m <= min(sizes) * 1.011
+
+
+def test_the_lamp_roll_stays_when_no_roll_frames_the_level_smaller():
+    # A square level from straight above: every quarter-turn frames it the same, and rolls
+    # in between frame it larger, so the lamp's own roll (identity) is kept exactly.
+    corners = box_corners([0, 0, 0], [6, 6, 1])
+    np.testing.assert_array_equal(fit_sun_camera(corners, np.eye(3), 64).rotation, np.eye(3))
+    # The same level turned 45 degrees gets the roll that frames it edge-on.
+    turned = corners @ rotation_about([0, 0, 1], math.pi / 4).T
+    camera = fit_sun_camera(turned, np.eye(3), 64)
+    assert camera.texel_size_m == pytest.approx(6.0 / 62, rel=1e-9)
