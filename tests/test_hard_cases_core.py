@@ -135,7 +135,7 @@ def test_smoothing_keeps_distinct_colours_apart():
     _, normals, flux, index = _image_texels(
         32, 32, lambda r, c: np.where((c < 16)[:, None], red, green))
     smoothed = rsm.texture_smoothed_flux(flux, normals, index, (32, 32), 8, 0.5)
-    np.testing.assert_allclose(smoothed, flux, rtol=1e-12)
+    np.testing.assert_allclose(smoothed, flux, rtol=1e-6)  # single precision inside
 
 
 def test_smoothing_does_not_mix_a_floor_and_a_wall():
@@ -144,7 +144,7 @@ def test_smoothing_does_not_mix_a_floor_and_a_wall():
     normals = np.where((np.arange(32 * 32) % 32 < 16)[:, None], UP, [1.0, 0.0, 0.0])
     flux = np.where((np.arange(32 * 32) % 32 < 16)[:, None], [0.6, 0.5, 0.4], [0.5, 0.5, 0.5])
     smoothed = rsm.texture_smoothed_flux(flux, normals, np.arange(32 * 32), (32, 32), 8, 0.5)
-    np.testing.assert_allclose(smoothed, flux, rtol=1e-12)
+    np.testing.assert_allclose(smoothed, flux, rtol=1e-6)  # single precision inside
 
 
 def test_smoothing_with_holes_radius_zero_and_an_image_edge():
@@ -223,3 +223,34 @@ def test_overflowing_input_is_refused_clearly():
     far = np.array([[0.0, 0, 0], [1e7, 1e7, 1e7]])
     with pytest.raises(ValueError, match="distance limit"):
         cluster(far, normals, np.ones((2, 3)), np.ones(2), limits=MatchLimits(distance_m=1e-3))
+
+
+def test_smoothing_matches_a_texel_by_texel_reference():
+    """The shifted-image implementation against the definition, texel by texel: the average
+    flux of the lit grid neighbours (2 SMOOTHING_TAPS + 1)² facing the same dominant axis
+    with colour directions closer than the range; holes, edges and two normals."""
+    rng = np.random.default_rng(5)
+    h, w, radius, colour_range = 13, 11, 4, 0.3
+    index = np.sort(rng.choice(h * w, 100, replace=False))
+    flux = rng.uniform(0.05, 1.0, (100, 3)) * rng.choice([0.3, 1.0], (100, 1))
+    normals = np.where((index % 3 == 0)[:, None], [1.0, 0.0, 0.0], UP)
+    got = rsm.texture_smoothed_flux(flux, normals, index, (h, w), radius, colour_range)
+    chroma = matching.chromaticity(flux)
+    axis = np.argmax(np.abs(normals), axis=1) * 2 + (normals[np.arange(100),
+                                                      np.argmax(np.abs(normals), axis=1)] < 0)
+    at = {int(i): k for k, i in enumerate(index)}
+    step = max(1, round(radius / rsm.SMOOTHING_TAPS))
+    reach = step * rsm.SMOOTHING_TAPS
+    for k, i in enumerate(index):
+        r, c = divmod(int(i), w)
+        total, count = np.zeros(3), 0
+        for dy in range(-reach, reach + 1, step):
+            for dx in range(-reach, reach + 1, step):
+                rr, cc = r + dy, c + dx
+                j = at.get(rr * w + cc) if 0 <= rr < h and 0 <= cc < w else None
+                if j is None or axis[j] != axis[k]:
+                    continue
+                if np.sum((chroma[j] - chroma[k]) ** 2) < colour_range ** 2:
+                    total += flux[j]
+                    count += 1
+        np.testing.assert_allclose(got[k], total / count, rtol=1e-5)
