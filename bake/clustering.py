@@ -105,16 +105,15 @@ Sampler = tuple
 class _SortedTexels:
     """The texels sorted by cell, laid out so that one matrix product tests a whole block.
 
-    Each texel's column holds [p, n, c, |p|², |c|², flux, 1] (p position, n normal, c
+    Each texel's column holds [p, n, c, |p|², |c|², 1, flux] (p position, n normal, c
     chroma; 15 rows). For a sampler (p_s, n_s, c_s) the product of five weight rows with the
-    first eleven gives
+    first twelve gives, less their bounds (the weights of the constant row),
         |p|² - 2 p.p_s   (< distance² - |p_s|²)
         p.n_s, -p.n_s    (< p_s.n_s + depth, < depth - p_s.n_s)
         -n.n_s           (< direction - 1)
         |c|² - 2 c.c_s   (< colour² - |c_s|²)
-    so the four thesis tests become one comparison against five bounds, and one product of
-    all fifteen rows with the match mask sums the matches' positions, normals, flux and
-    count.
+    so the four thesis tests become one sign test of five rows, and one product of all
+    fifteen rows with the match mask sums the matches' positions, normals, count and flux.
     """
 
     def __init__(self, positions_m, normals, flux_w, limits: MatchLimits):
@@ -131,14 +130,14 @@ class _SortedTexels:
         self.rows = np.empty((15, n))
         np.take(positions_m.T, order, axis=1, out=self.rows[0:3])
         np.take(normals.T, order, axis=1, out=self.rows[3:6])
-        np.take(flux_w.T, order, axis=1, out=self.rows[11:14])
-        flux = self.rows[11:14]
+        np.take(flux_w.T, order, axis=1, out=self.rows[12:15])
+        flux = self.rows[12:15]
         length = np.sqrt(np.einsum("ij,ij->j", flux, flux))
         np.divide(flux, length, out=self.rows[6:9], where=length > 0)
         self.rows[6:9, length <= 0] = 0.0
         self.rows[9] = np.einsum("ij,ij->j", self.rows[0:3], self.rows[0:3])
         self.rows[10] = np.einsum("ij,ij->j", self.rows[6:9], self.rows[6:9])
-        self.rows[14] = 1.0
+        self.rows[11] = 1.0
         self.limits = limits
 
     def texel_sampler(self, at: int) -> Sampler:
@@ -152,8 +151,8 @@ class _SortedTexels:
         summed flux."""
         # Three-element vectors: Python arithmetic beats NumPy's per-call cost here.
         sx, sy, sz, nx, ny, nz = sums[0:6]
-        fr, fg, fb = sums[11:14]
-        count = sums[14]
+        count = sums[11]
+        fr, fg, fb = sums[12:15]
         normal_length = math.sqrt(nx * nx + ny * ny + nz * nz)
         direction = ((nx / normal_length, ny / normal_length, nz / normal_length)
                      if normal_length > 1e-12 else fallback_normal)
@@ -162,23 +161,22 @@ class _SortedTexels:
                   if flux_length > 0.0 else (0.0, 0.0, 0.0))
         return (sx / count, sy / count, sz / count) + direction + chroma
 
-    def _weights_and_bounds(self, sampler: Sampler):
-        """(5, 11) weights, (5, 1) upper bounds and |p_s|²: a texel matches when every row
-        of weights @ rows[0:11] is below its bound (see the class docstring)."""
+    def _weights(self, sampler: Sampler):
+        """(5, 12) weights and |p_s|²: a texel matches when every row of
+        weights @ rows[0:12] is negative (see the class docstring)."""
         px, py, pz, dx, dy, dz, cr, cg, cb = sampler
         limits = self.limits
-        weights = np.array([
-            [-2.0 * px, -2.0 * py, -2.0 * pz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-            [dx, dy, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [-dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, -dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0 * cr, -2.0 * cg, -2.0 * cb, 0.0, 1.0]])
         depth = px * dx + py * dy + pz * dz
         position2 = px * px + py * py + pz * pz
-        upper = np.array([[limits.distance_m ** 2 - position2], [depth + limits.depth_m],
-                          [limits.depth_m - depth], [limits.direction - 1.0],
-                          [limits.color ** 2 - (cr * cr + cg * cg + cb * cb)]])
-        return weights, upper, position2
+        weights = np.array([
+            [-2.0 * px, -2.0 * py, -2.0 * pz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+             position2 - limits.distance_m ** 2],
+            [dx, dy, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -depth - limits.depth_m],
+            [-dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, depth - limits.depth_m],
+            [0.0, 0.0, 0.0, -dx, -dy, -dz, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 - limits.direction],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0 * cr, -2.0 * cg, -2.0 * cb, 0.0, 1.0,
+             (cr * cr + cg * cg + cb * cb) - limits.color ** 2]])
+        return weights, position2
 
     def block_near(self, centre: Sampler, radius_m: float,
                    used: np.ndarray | None = None) -> "_Block":
@@ -188,29 +186,31 @@ class _SortedTexels:
         indices = self.index.indices_near((cx, cy, cz), radius_m)
         if used is not None:
             indices = indices[~used[indices]]
-        # Only the ball: the cells' corners would be tested by every query of the block.
-        position = self.rows[0:3].take(indices, axis=1)
-        distance2 = self.rows[9].take(indices) - 2.0 * (cx * position[0] + cy * position[1]
-                                                         + cz * position[2])
-        indices = indices[distance2 <= radius_m * radius_m - (cx * cx + cy * cy + cz * cz)]
+        if len(indices) > BALL_FILTER_MIN:
+            # Only the ball: the cube's corners would be tested by every query of the block.
+            position = self.rows[0:3].take(indices, axis=1)
+            distance2 = self.rows[9].take(indices) - 2.0 * (
+                cx * position[0] + cy * position[1] + cz * position[2])
+            indices = indices[distance2 <= radius_m * radius_m - (cx * cx + cy * cy + cz * cz)]
         return _Block(cx, cy, cz, radius_m, self.rows.take(indices, axis=1), indices)
 
     def match_mask(self, sampler: Sampler, block: "_Block") -> tuple[np.ndarray, list]:
         """Which texels of `block` match `sampler` (the block must cover its distance
-        limit): mask (m,) bool, and the matches' row sums (15 floats; the last is their
-        count)."""
-        weights, upper, _ = self._weights_and_bounds(sampler)
-        ok = np.less(weights @ block.rows[0:11], upper).all(axis=0)
+        limit): mask (m,) bool, and the matches' row sums (15 floats; the twelfth is
+        their count)."""
+        weights, _ = self._weights(sampler)
+        ok = np.less(weights @ block.rows[0:12], 0.0).all(axis=0)
         return ok, (block.rows @ ok.astype(np.float64)).tolist()
 
     def matches(self, sampler: Sampler) -> tuple[np.ndarray, np.ndarray]:
         """Every texel, used or not, that matches `sampler`: sorted indices (m,) and squared
         distances (m,), m²."""
         indices = self.index.indices_near(sampler, self.limits.distance_m)
-        weights, upper, position2 = self._weights_and_bounds(sampler)
-        dots = weights @ self.rows[0:11].take(indices, axis=1)
-        hits = np.flatnonzero(np.less(dots, upper).all(axis=0))
-        return indices[hits], dots[0, hits] + position2
+        weights, position2 = self._weights(sampler)
+        dots = weights @ self.rows[0:12].take(indices, axis=1)
+        hits = np.flatnonzero(np.less(dots, 0.0).all(axis=0))
+        # The first row less its bound is |p - p_s|² - distance².
+        return indices[hits], dots[0, hits] + self.limits.distance_m ** 2
 
 
 @dataclass(frozen=True)
@@ -232,6 +232,9 @@ class _Block:
         return math.sqrt(dx * dx + dy * dy + dz * dz) + radius_m <= self.radius_m
 
 
+BALL_FILTER_MIN = 4096
+"""Blocks of more candidates than this keep only the ball (about half of the cube's cells
+hold texels outside it); smaller ones cost less to test whole than to filter."""
 BLOCK_REACH = 1.5
 """A seed's refinement copies the unused texels within this many distance limits of the
 seed once; its test samplers (means of matches, which drift little) are matched within that
@@ -315,7 +318,7 @@ def thesis_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.
             if not block.covers(test, distance_m):
                 block = texels.block_near(test, reach_m, used)
             mask, test_sums = texels.match_mask(test, block)
-            if test_sums[14] <= sums[14]:
+            if test_sums[11] <= sums[11]:
                 break
             matches, sums = block.indices[mask], test_sums
         sampler = texels.sampler_of(sums, seed_normal)

@@ -83,8 +83,9 @@ class CellIndex:
         return ranges
 
     def indices_near(self, point_m, radius_m: float) -> np.ndarray:
-        """Sorted-order indices (m,) int64, ascending, of every point in a cell within
-        radius_m of point_m (3 floats): every point within radius_m, and some farther."""
+        """Sorted-order indices (m,) int64, ascending, of every point in the cells of the cube
+        of half-side radius_m about point_m (3 floats): every point within radius_m, and
+        some farther."""
         cell = self.cell_size_m
         ox, oy, oz = self._origin
         nx, ny, nz = self._dim_list
@@ -96,15 +97,10 @@ class CellIndex:
         z0, z1 = max(math.floor(lz - reach), 0), min(math.floor(lz + reach), nz - 1)
         if x1 < x0 or y1 < y0 or z1 < z0:
             return np.empty(0, dtype=np.int64)
-        # Plain Python on a few dozen columns costs less than NumPy's per-call overhead.
-        reach2 = reach * reach
-        gaps_y = [(cy, max(cy - ly, ly - cy - 1.0, 0.0) ** 2) for cy in range(y0, y1 + 1)]
-        bounds = []
-        for cx in range(x0, x1 + 1):
-            gap_x2 = max(cx - lx, lx - cx - 1.0, 0.0) ** 2
-            row = cx * ny
-            bounds.extend((row + cy) * nz for cy, gap_y2 in gaps_y if gap_x2 + gap_y2 <= reach2)
-        columns = np.array(bounds, dtype=np.int64)
+        # Every column of the square around the radius: culling its corners costs more per
+        # query than testing their points (a quarter more at most) afterwards.
+        columns = ((np.arange(x0 * ny, x1 * ny + 1, ny)[:, None] + np.arange(y0, y1 + 1))
+                   * nz).ravel()
         # One search for both ends: keys are integers, so a column's run ends before the
         # first key of at least its last cell's key + 1.
         edges = np.searchsorted(self._sorted_keys,

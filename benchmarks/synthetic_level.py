@@ -11,13 +11,16 @@ import numpy as np
 LEVEL_SIZE_M = 12.0
 
 
-def synthetic_rsm(resolution: int, seed: int = 0, blocks: int = 24):
+def synthetic_rsm(resolution: int, seed: int = 0, blocks: int = 24,
+                  level_size_m: float = LEVEL_SIZE_M):
     """Texels (positions_m (n,3), normals (n,3), flux_w (n,3), area_m2 (n,)), n = resolution².
 
     Row-major texel order as a capture produces. Block tops are flat at their height; the
-    floor is grey with a soft gradient; each block has its own colour.
+    floor is grey with a soft gradient; each block has its own colour. A larger level
+    (level_size_m, metres) keeps the blocks' sizes; pass blocks in proportion to its area.
     """
     rng = np.random.default_rng(seed)
+    LEVEL_SIZE_M = level_size_m  # noqa: N806 (the module default, overridden)
     texel_m = LEVEL_SIZE_M / resolution
     centres = (np.arange(resolution) + 0.5) * texel_m
     x, y = np.meshgrid(centres, centres, indexing="xy")
