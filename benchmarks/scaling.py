@@ -8,7 +8,9 @@ straightforward implementation of the thesis's greedy loop (benchmarks/thesis_ba
 run in the same process on the same texels, up to --baseline-max² texels (it grows about
 quadratically). Then the emission of 5,000 lights and their replacement by a re-bake, and a
 full bake of a thesis-sized case (the Cornell box, ~15k lit texels), capture to lights.
-Clustering runs on a procedural 12 m level (synthetic_level.py); capture on the Cornell box.
+Clustering runs on procedural levels of 12 m and 48 m (synthetic_level.py; the larger one
+has clusters that multiply with the resolution, as a big level's do once the distance limit
+is clamped to 8 texels); capture on the Cornell box.
 """
 
 from __future__ import annotations
@@ -24,11 +26,11 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from synthetic_level import synthetic_rsm  # noqa: E402
+from synthetic_level import LEVEL_SIZE_M, synthetic_rsm  # noqa: E402
 from thesis_baseline import baseline_labels  # noqa: E402
 
 from indirect_spotlights.bake import clustering  # noqa: E402
-from indirect_spotlights.bake.matching import MatchLimits  # noqa: E402
+from indirect_spotlights.bake.matching import MatchLimits, limits_for_level  # noqa: E402
 
 
 def timed(function, repeat=1):
@@ -50,28 +52,36 @@ def timed(function, repeat=1):
     return best, peak, result
 
 
-def cluster_rows(sizes, baseline_max, repeat):
-    print("clustering (procedural 12 m level, thesis defaults)")
-    print(f"{'RSM':>6} {'texels':>9} {'lights':>6} {'seconds':>8} {'peak MiB':>9} "
-          f"{'exponent':>8} {'baseline s':>10} {'ratio':>6}")
-    previous = None
+def cluster_rows(sizes, baseline_max, repeat, level_m):
+    blocks = int(round(24 * (level_m / LEVEL_SIZE_M) ** 2))
+    print(f"clustering (procedural {level_m:g} m level, {blocks} blocks, thesis defaults "
+          "clamped to the level as a bake does)")
+    print(f"{'RSM':>6} {'texels':>9} {'lights':>6} {'limit m':>7} {'seconds':>8} "
+          f"{'peak MiB':>9} {'exponent':>8} {'baseline s':>10} {'ratio':>6}")
+    previous, differ = None, False
     for size in sizes:
-        positions, normals, flux, area = synthetic_rsm(size)
+        positions, normals, flux, area = synthetic_rsm(size, blocks=blocks, level_size_m=level_m,
+                                                       jitter_texels=1e-4)
+        limits = limits_for_level(MatchLimits(), level_m / size, level_m)
         seconds, peak, lights = timed(
-            lambda: clustering.cluster(positions, normals, flux, area), repeat)
+            lambda: clustering.cluster(positions, normals, flux, area, limits=limits), repeat)
         exponent = ""
         if previous is not None:
             exponent = f"{math.log(seconds / previous[1]) / math.log(len(positions) / previous[0]):.2f}"
         previous = (len(positions), seconds)
         base_text, ratio_text = "-", "-"
         if size <= baseline_max:
-            base_seconds, _, base = timed(lambda: baseline_labels(positions, normals, flux))
+            base_seconds, _, base = timed(lambda: baseline_labels(positions, normals, flux,
+                                                                  limits))
             same = np.array_equal(base, lights.labels)
+            differ |= not same
             base_text = f"{base_seconds:.3f}"
             ratio_text = f"{base_seconds / seconds:.1f}" + ("" if same else "*")
-        print(f"{size:>5}² {len(positions):>9} {lights.count:>6} {seconds:>8.3f} {peak:>9.0f} "
-              f"{exponent:>8} {base_text:>10} {ratio_text:>6}")
-    print("(* the baseline's labels differ: exact ties at the distance limit on this lattice)")
+        print(f"{size:>5}² {len(positions):>9} {lights.count:>6} {limits.distance_m:>7.3g} "
+              f"{seconds:>8.3f} {peak:>9.0f} {exponent:>8} {base_text:>10} {ratio_text:>6}")
+    if differ:
+        print("(* the baseline's labels differ: a bug, as the texels are jittered off the "
+              "lattice so that nothing ties at a limit)")
 
 
 def blender_rows(sizes, repeat):
@@ -138,9 +148,12 @@ def main():
     parser.add_argument("--baseline-max", type=int, default=300)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-blender", action="store_true", help="clustering only")
+    parser.add_argument("--levels", type=float, nargs="+", default=[12.0, 48.0],
+                        help="procedural level sizes in metres (blocks in proportion to area)")
     args = parser.parse_args()
     sizes = sorted(set(args.sizes) | {s for s in (256, 300) if s <= args.baseline_max})
-    cluster_rows(sizes, args.baseline_max, args.repeat)
+    for level_m in args.levels:
+        cluster_rows(sizes, args.baseline_max, args.repeat, level_m)
     print(f"process peak RSS after clustering: {_peak_rss_mib():.0f} MiB")
     if not args.no_blender:
         blender_rows(args.sizes, args.repeat)

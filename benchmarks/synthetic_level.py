@@ -12,12 +12,15 @@ LEVEL_SIZE_M = 12.0
 
 
 def synthetic_rsm(resolution: int, seed: int = 0, blocks: int = 24,
-                  level_size_m: float = LEVEL_SIZE_M):
+                  level_size_m: float = LEVEL_SIZE_M, jitter_texels: float = 0.0):
     """Texels (positions_m (n,3), normals (n,3), flux_w (n,3), area_m2 (n,)), n = resolution².
 
     Row-major texel order as a capture produces. Block tops are flat at their height; the
     floor is grey with a soft gradient; each block has its own colour. A larger level
     (level_size_m, metres) keeps the blocks' sizes; pass blocks in proportion to its area.
+    jitter_texels moves each texel by up to that fraction of a texel along x and y: off the
+    exact lattice, no two texels tie at a matching limit, so two implementations of the
+    same method must agree texel for texel.
     """
     rng = np.random.default_rng(seed)
     LEVEL_SIZE_M = level_size_m  # noqa: N806 (the module default, overridden)
@@ -35,6 +38,8 @@ def synthetic_rsm(resolution: int, seed: int = 0, blocks: int = 24,
         albedo[inside] = rng.uniform(0.05, 0.9, size=3)
     n = resolution * resolution
     positions = np.stack([x.ravel(), y.ravel(), height.ravel()], axis=1)
+    if jitter_texels:
+        positions[:, 0:2] += rng.uniform(-jitter_texels, jitter_texels, (n, 2)) * texel_m
     normals = np.tile([0.0, 0.0, 1.0], (n, 1))
     flux = albedo.reshape(n, 3) * 3.0 * texel_m ** 2
     area = np.full(n, texel_m ** 2)
