@@ -183,7 +183,7 @@ class _SortedTexels:
         """The texels within radius_m of the position of `centre`, copied into one
         contiguous block, less those flagged in `used` (n,) bool, sorted order."""
         cx, cy, cz = centre[0:3]
-        indices = self.index.indices_near((cx, cy, cz), radius_m)
+        candidates = indices = self.index.indices_near((cx, cy, cz), radius_m)
         if used is not None:
             indices = indices[~used[indices]]
         if len(indices) > BALL_FILTER_MIN:
@@ -192,7 +192,8 @@ class _SortedTexels:
             distance2 = self.rows[9].take(indices) - 2.0 * (
                 cx * position[0] + cy * position[1] + cz * position[2])
             indices = indices[distance2 <= radius_m * radius_m - (cx * cx + cy * cy + cz * cz)]
-        return _Block(cx, cy, cz, radius_m, self.rows.take(indices, axis=1), indices)
+        return _Block(cx, cy, cz, radius_m, self.rows.take(indices, axis=1), indices,
+                      candidates)
 
     def match_mask(self, sampler: Sampler, block: "_Block") -> tuple[np.ndarray, list]:
         """Which texels of `block` match `sampler` (the block must cover its distance
@@ -202,10 +203,13 @@ class _SortedTexels:
         ok = np.less(weights @ block.rows[0:12], 0.0).all(axis=0)
         return ok, (block.rows @ ok.astype(np.float64)).tolist()
 
-    def matches(self, sampler: Sampler) -> tuple[np.ndarray, np.ndarray]:
+    def matches(self, sampler: Sampler, candidates: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Every texel, used or not, that matches `sampler`: sorted indices (m,) and squared
-        distances (m,), m²."""
-        indices = self.index.indices_near(sampler, self.limits.distance_m)
+        distances (m,), m². `candidates` (sorted indices) must hold every texel within the
+        distance limit if given; else the index finds them."""
+        indices = (self.index.indices_near(sampler, self.limits.distance_m)
+                   if candidates is None else candidates)
         weights, position2 = self._weights(sampler)
         dots = weights @ self.rows[0:12].take(indices, axis=1)
         hits = np.flatnonzero(np.less(dots, 0.0).all(axis=0))
@@ -217,7 +221,8 @@ class _SortedTexels:
 class _Block:
     """The texels of _SortedTexels within radius_m of (x, y, z), less the ones used when
     the block was made: rows (15, m) as _SortedTexels.rows, indices (m,) their sorted-order
-    indices."""
+    indices; candidates: the sorted indices of every texel, used or not, of the cells the
+    block was cut from (every texel within radius_m among them)."""
 
     x: float
     y: float
@@ -225,6 +230,7 @@ class _Block:
     radius_m: float
     rows: np.ndarray
     indices: np.ndarray
+    candidates: np.ndarray
 
     def covers(self, sampler: Sampler, radius_m: float) -> bool:
         """Whether every texel within radius_m of the sampler's position is in the block."""
@@ -327,7 +333,10 @@ def thesis_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.
         owner[matches] = number
         used[matches] = True
         used_input[order[matches]] = True
-        near, distance2 = texels.matches(sampler)
+        # A small block's cells usually hold the final sampler's whole distance limit too:
+        # testing their few extra texels costs less than another search of the index.
+        reuse = len(block.candidates) <= BALL_FILTER_MIN and block.covers(sampler, distance_m)
+        near, distance2 = texels.matches(sampler, block.candidates if reuse else None)
         closer = distance2 < best_distance2[near]
         best_distance2[near[closer]] = distance2[closer]
         closest[near[closer]] = number

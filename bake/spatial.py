@@ -34,6 +34,7 @@ class CellIndex:
         self._sorted_keys = keys[self.order]
         self._origin = tuple(float(value) for value in self.origin_m)
         self._dim_list = tuple(int(value) for value in self._dims)
+        self._patterns: dict[tuple[int, int, int], np.ndarray] = {}
 
     def _cells(self, points_m: np.ndarray) -> np.ndarray:
         return np.floor((points_m - self.origin_m) / self.cell_size_m).astype(np.int64)
@@ -97,20 +98,23 @@ class CellIndex:
         z0, z1 = max(math.floor(lz - reach), 0), min(math.floor(lz + reach), nz - 1)
         if x1 < x0 or y1 < y0 or z1 < z0:
             return np.empty(0, dtype=np.int64)
-        # Every column of the square around the radius: culling its corners costs more per
-        # query than testing their points (a quarter more at most) afterwards.
-        columns = ((np.arange(x0 * ny, x1 * ny + 1, ny)[:, None] + np.arange(y0, y1 + 1))
-                   * nz).ravel()
-        # One search for both ends: keys are integers, so a column's run ends before the
-        # first key of at least its last cell's key + 1.
-        edges = np.searchsorted(self._sorted_keys,
-                                np.concatenate((columns + z0, columns + (z1 + 1))))
-        starts = edges[:len(columns)]
-        lengths = edges[len(columns):] - starts
+        # Both ends of every column run of the cube around the radius, from a cached
+        # pattern of key offsets: one NumPy call instead of a loop over columns. Culling
+        # the square's corner columns would cost more per query than testing their points
+        # (a quarter more at most) afterwards.
+        shape = (x1 - x0 + 1, y1 - y0 + 1, z1 - z0 + 1)
+        pattern = self._patterns.get(shape)
+        if pattern is None:
+            columns = ((np.arange(shape[0])[:, None] * ny + np.arange(shape[1])) * nz).ravel()
+            # Keys are integers: a column's run ends before its last cell's key + 1.
+            pattern = self._patterns[shape] = np.concatenate((columns, columns + shape[2]))
+        edges = np.searchsorted(self._sorted_keys, pattern + ((x0 * ny + y0) * nz + z0))
+        half = len(pattern) // 2
+        starts = edges[:half]
+        lengths = edges[half:] - starts
         total = int(lengths.sum())
         if total == 0:
             return np.empty(0, dtype=np.int64)
         # Concatenated ranges [start, start + length) without a Python loop: a running count
         # shifted by each range's start less the points before it.
-        shift = starts - (np.cumsum(lengths) - lengths)
-        return np.arange(total) + np.repeat(shift, lengths)
+        return np.arange(total) + np.repeat(starts + lengths - np.cumsum(lengths), lengths)
