@@ -245,23 +245,21 @@ def _seen_by_the_sun(objects: list[bpy.types.Object]):
             setattr(ob, name, value)
 
 
-def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, camera: SunCamera,
-                    engine: str, directory: str, origin_m: np.ndarray | None = None) -> str:
-    """Render the passes seen from `camera` into `directory`; returns the EXR's path.
-
-    camera : in world space. origin_m : (3,) the world point rendered at Blender's origin; it
-    must be exact in float32 (render_origin gives one). The passes then hold positions and
-    depths relative to it. Works on a temporary scene copy; the user's scene is only read.
-    """
-    origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
+@contextlib.contextmanager
+def temporary_render_scene(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
+                           origin_m: np.ndarray, name: str):
+    """A temporary copy of `scene` that renders only the geometry of `view_layer`, through
+    one collection instance moved by -origin_m (exact in float32: render_origin), with every
+    lamp left out. Yields the scene; callers link their camera and lights into its top
+    collection, at positions relative to origin_m. The copy, its helpers and whatever the
+    caller linked into it are removed on leaving, however that happens; the user's scene is
+    only read."""
     geometry = [ob for ob in renderable_objects(view_layer) if ob.type not in _NOT_GEOMETRY]
     temp_scene = scene.copy()
-    content = bpy.data.collections.new("IndirectSpotlights RSM content")
-    instancer = bpy.data.objects.new("IndirectSpotlights RSM content", None)
-    camera_data = bpy.data.cameras.new("IndirectSpotlights RSM camera")
-    camera_object = bpy.data.objects.new("IndirectSpotlights RSM camera", camera_data)
+    content = bpy.data.collections.new(f"IndirectSpotlights {name} content")
+    instancer = bpy.data.objects.new(f"IndirectSpotlights {name} content", None)
     try:
-        temp_scene.name = "IndirectSpotlights RSM"
+        temp_scene.name = f"IndirectSpotlights {name}"
         # The copy's own top collection: emptied, it holds only the instance and the camera.
         for child in list(temp_scene.collection.children):
             temp_scene.collection.children.unlink(child)
@@ -271,8 +269,42 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
             content.objects.link(ob)
         instancer.instance_type = "COLLECTION"
         instancer.instance_collection = content
-        instancer.location = (-origin_m).tolist()
+        instancer.location = (-np.asarray(origin_m, dtype=np.float64)).tolist()
         temp_scene.collection.objects.link(instancer)
+        with _seen_by_the_sun(geometry):
+            yield temp_scene
+    finally:
+        added = [ob for ob in temp_scene.collection.objects if ob != instancer]
+        added_data = [ob.data for ob in added if ob.data is not None]
+        bpy.data.scenes.remove(temp_scene)
+        bpy.data.batch_remove(ids=added + added_data + [instancer, content])
+
+
+def render_still(temp_scene: bpy.types.Scene, view_layer_name: str, path: str,
+                 what: str) -> str:
+    """Render the temporary scene's camera into `path` (set up by the caller), without
+    Blender's status lines; raises BakeError if the render did not finish."""
+    with _render_log_silenced():
+        result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
+                                       layer=view_layer_name)
+    if "FINISHED" not in result or not os.path.exists(path):
+        raise BakeError(f"the {what} did not finish")
+    return path
+
+
+def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, camera: SunCamera,
+                    engine: str, directory: str, origin_m: np.ndarray | None = None) -> str:
+    """Render the passes seen from `camera` into `directory`; returns the EXR's path.
+
+    camera : in world space. origin_m : (3,) the world point rendered at Blender's origin; it
+    must be exact in float32 (render_origin gives one). The passes then hold positions and
+    depths relative to it. Works on a temporary scene copy; the user's scene is only read.
+    """
+    origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
+    with temporary_render_scene(scene, view_layer, origin_m, "RSM") as temp_scene:
+        camera_data = bpy.data.cameras.new("IndirectSpotlights RSM camera")
+        camera_object = bpy.data.objects.new("IndirectSpotlights RSM camera", camera_data)
+        temp_scene.collection.objects.link(camera_object)
         camera_data.type = "ORTHO"
         camera_data.ortho_scale = camera.ortho_scale_m
         camera_data.sensor_fit = "AUTO"
@@ -282,19 +314,11 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
         matrix[:3, :3] = camera.rotation
         matrix[:3, 3] = camera.location_m - origin_m
         camera_object.matrix_world = Matrix(matrix.tolist())
-        temp_scene.collection.objects.link(camera_object)
         temp_scene.camera = camera_object
         path = os.path.join(directory, "rsm.exr")
         _configure_render(temp_scene, view_layer.name, camera, engine, path)
-        with _seen_by_the_sun(geometry), _render_log_silenced():
-            result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
-                                           layer=view_layer.name)
-        if "FINISHED" not in result or not os.path.exists(path):
-            raise BakeError(f"the {engine.title()} render of the sun's view did not finish")
-        return path
-    finally:
-        bpy.data.scenes.remove(temp_scene)
-        bpy.data.batch_remove(ids=[camera_object, instancer, camera_data, content])
+        return render_still(temp_scene, view_layer.name, path,
+                            f"{engine.title()} render of the sun's view")
 
 
 def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCamera, sun: Sun,

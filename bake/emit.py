@@ -37,6 +37,7 @@ class LightBatch:
     reach_m : EEVEE custom cut-off distance, metres.
     intensity : bounce intensity multiplier (global x per sun) on the lights' power.
     shadows : (k,) bool, whether each light casts shadows.
+    bounce : which bounce of the sun's light the lights carry (1: the sun's first).
     """
 
     sun: bpy.types.Object
@@ -45,6 +46,7 @@ class LightBatch:
     reach_m: float
     intensity: float = 1.0
     shadows: np.ndarray | None = None
+    bounce: int = 1
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -82,13 +84,14 @@ def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     return [ob for ob in generated_lights(scene) if is_protected(ob)]
 
 
-def previous_sources(scene: bpy.types.Scene) -> dict[str, tuple]:
-    """The previous bake's sources per sun name: (positions (k, 3) m, normals (k, 3),
-    radii (k,) m, owned (k,) bool). Owned: the light was kept, edited or deleted."""
+def previous_sources(scene: bpy.types.Scene, bounce: int = 1) -> dict[str, tuple]:
+    """The previous bake's sources of one bounce per sun name: (positions (k, 3) m,
+    normals (k, 3), radii (k,) m, owned (k,) bool). Owned: the light was kept, edited or
+    deleted."""
     alive = {ob.indirect_spotlight.bake_id: ob for ob in generated_lights(scene)}
     rows: dict[str, list] = {}
     for source in scene.indirect_spotlights.sources:
-        if source.sun is None:
+        if source.sun is None or source.bounce != bounce:
             continue
         ob = alive.get(source.bake_id)
         owned = ob is None or is_protected(ob)
@@ -126,7 +129,7 @@ def _new_light(name: str) -> bpy.types.Object:
 
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
            color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
-           bake_id: int) -> None:
+           bounce: int, bake_id: int) -> None:
     """Make `ob` the spot light of one cluster (every field, so a reused light is fresh)."""
     data = ob.data
     data.spot_size = SPOT_SIZE_RAD
@@ -152,6 +155,7 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     tag.flux_w = flux_w
     tag.texel_count = texel_count
     tag.area_m2 = area_m2
+    tag.bounce = bounce
     # What the bake set: a difference later means the artist edited the light. Read back
     # from Blender, which stores these in single precision.
     tag.baked_location = ob.matrix_basis.to_translation()
@@ -177,9 +181,10 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
             light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
                      color[row].tolist(), lights.flux_w[row].tolist(),
                      int(lights.texel_count[row]), float(lights.area_m2[row]), batch.reach_m,
-                     bool(shadows[row]))
+                     bool(shadows[row]), batch.bounce)
             source = (batch.sun, lights.positions_m[row].tolist(),
-                      lights.directions[row].tolist(), float(lights.radius_m[row]))
+                      lights.directions[row].tolist(), float(lights.radius_m[row]),
+                      batch.bounce)
             rows.append((light, source))
     return rows
 
@@ -223,12 +228,13 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     # From here on nothing can fail: the scene changes in one go.
     alive = {ob.indirect_spotlight.bake_id for ob in existing}
     keep_ids = {ob.indirect_spotlight.bake_id for ob in protected}
-    kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m)
+    kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m,
+                     s.bounce)
                     for s in settings.sources
                     if keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
     settings.sources.clear()
-    for bake_id, sun, position, normal, radius in kept_records:
-        _add_source(settings, bake_id, sun, position, normal, radius)
+    for bake_id, sun, position, normal, radius, bounce in kept_records:
+        _add_source(settings, bake_id, sun, position, normal, radius, bounce)
     objects = reused + created
     for ob, (light, source) in zip(objects, rows):
         bake_id = settings.next_bake_id
@@ -245,13 +251,14 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     return objects
 
 
-def _add_source(settings, bake_id, sun, position, normal, radius) -> None:
+def _add_source(settings, bake_id, sun, position, normal, radius, bounce=1) -> None:
     record = settings.sources.add()
     record.bake_id = bake_id
     record.sun = sun
     record.position_m = position
     record.normal = normal
     record.radius_m = radius
+    record.bounce = bounce
 
 
 def light_intensity(ob: bpy.types.Object, scene: bpy.types.Scene) -> float:

@@ -52,6 +52,7 @@ class EvaluateSettings:
     texel_resolution : RSM resolution of the one-light-per-texel reference bake; None uses
         the bake's own resolution, 0 skips the reference.
     light_noise : render the Cycles lights twice (two seeds) to report their noise as well.
+    bounces : diffuse bounces of the ground truth (1: the sun's first bounce only).
     """
 
     bake: BakeSettings = field(default_factory=BakeSettings)
@@ -63,6 +64,7 @@ class EvaluateSettings:
     eevee_max_lights: int = EEVEE_MAX_LIGHTS
     texel_resolution: int | None = None
     light_noise: bool = True
+    bounces: int = 1
 
     def validated(self) -> "EvaluateSettings":
         self.bake.validated()
@@ -71,6 +73,8 @@ class EvaluateSettings:
         for name in ("truth_samples", "light_samples", "eevee_samples"):
             if not 1 <= getattr(self, name) <= 65536:
                 raise BakeError(f"{name.replace('_', ' ')} must be 1..65536")
+        if not 1 <= self.bounces <= 8:
+            raise BakeError(f"ground-truth bounces {self.bounces} is out of range 1..8")
         if self.texel_resolution is not None and not 0 <= self.texel_resolution <= 8192:
             raise BakeError(f"texel resolution {self.texel_resolution} is out of range 0..8192")
         return self
@@ -128,6 +132,7 @@ class BakeEvaluation:
         return {"mode": self.report.settings["mode"], "resolution": self.report.settings["resolution"],
                 "lights": self.report.lights, "texels": self.report.texels,
                 "bake_seconds": self.report.seconds, "settings": self.report.settings,
+                "decisions": self.report.decisions,
                 "cycles": self.cycles.as_dict(truth),
                 "eevee": self.eevee.as_dict(truth) if self.eevee else None}
 
@@ -282,13 +287,14 @@ def _render(scene: bpy.types.Scene, layer_name: str, directory: str, name: str,
 
 def render_truth(temp: bpy.types.Scene, layer_name: str, suns: list[str],
                  settings: EvaluateSettings, directory: str) -> Truth:
-    """The one-bounce ground truth of the named suns, twice (seeds 1 and 2)."""
+    """The ground truth of the named suns (settings.bounces diffuse bounces), twice (seeds 1
+    and 2)."""
     size = image_size(temp.render, settings.image_px)
     images, seconds, mask = [], [], None
     with _only_these_lights_render(temp, set(suns)):
         for seed in (1, 2):
             _configure(temp, layer_name, size, "")
-            _configure_cycles(temp, settings.truth_samples, bounces=1, seed=seed)
+            _configure_cycles(temp, settings.truth_samples, bounces=settings.bounces, seed=seed)
             passes, took = _render(temp, layer_name, directory, f"truth_{seed}",
                                    ("diffuse_indirect", "depth"))
             images.append(passes["diffuse_indirect"])

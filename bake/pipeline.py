@@ -11,7 +11,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import capture, clustering, emit, ownership
+from . import bounce, bounce_capture, capture, clustering, emit, ownership
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -44,6 +44,11 @@ class BakeSettings:
     bounce_intensity: float = 1.0
     light_budget: int = 0
     shadows: str = "ON"
+    max_bounces: int = 1
+    """Bounces of sun light the bake may simulate; 1 is the sun's first bounce only. Each
+    further bounce is simulated only when its estimated light on the receivers exceeds
+    bounce_threshold of the first bounce's (bake/bounce_capture.py)."""
+    bounce_threshold: float = bounce.DEFAULT_THRESHOLD
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
@@ -59,6 +64,11 @@ class BakeSettings:
             raise BakeError(f"light budget {self.light_budget} must be 0 (none) or more")
         if self.shadows not in SHADOW_MODES:
             raise BakeError(f"unknown shadow mode {self.shadows!r}: use ON, OFF or AUTO")
+        if not 1 <= self.max_bounces <= bounce.MAX_BOUNCES:
+            raise BakeError(f"max bounces {self.max_bounces} is out of range "
+                            f"1..{bounce.MAX_BOUNCES}")
+        if not (np.isfinite(self.bounce_threshold) and 0.0 <= self.bounce_threshold <= 1.0):
+            raise BakeError(f"bounce threshold {self.bounce_threshold} must be 0..1")
         return self
 
     def as_dict(self) -> dict:
@@ -189,7 +199,10 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
+    if settings.max_bounces > 1:
+        seconds["bounces"] = 0.0
     batches = []
+    decisions: list[dict] = []
     sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                    for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
@@ -247,6 +260,21 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                             "flux_texels_w": rsm.total_flux_w.tolist(),
                             "flux_lights_w": lights.flux_w.sum(axis=0).tolist(),
                             "limits": asdict(limits)})
+        if settings.max_bounces > 1:
+            yield "bounce", base + 0.9 * share
+            tick = time.perf_counter()
+            further = yield from _further_bounces(scene, view_layer, depsgraph, corners, sun,
+                                                  rsm, lights, limits, settings,
+                                                  keep_edits, base, share)
+            seconds["bounces"] += time.perf_counter() - tick
+            sun_batch = batches[-1]
+            batches.extend(dataclasses.replace(sun_batch, lights=item.lights,
+                                               shadows=item.shadows, bounce=item.bounce)
+                           for item in further.bounces)
+            decisions.extend(further.decisions)
+            flux_texels += further.flux_texels_w
+            texels += further.texels
+            sun_figures[-1]["bounces"] = further.figures
     if texels == 0 and not protected:
         raise BakeError("nothing is lit: the sun's view holds no surface that reflects light")
 
@@ -259,4 +287,29 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
         flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
         settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
-        kept_lights=len(protected))
+        kept_lights=len(protected), decisions=decisions)
+
+
+def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, limits,
+                     settings, keep_edits, base, share):
+    """Generator of one sun's bounces 2..max_bounces (bake/bounce_capture.py): yields
+    (stage, fraction of the whole bake), returns bounce_capture.FurtherBounces."""
+    albedo = rsm.flux_w / np.where(sun.color > 0, sun.strength_w_m2 * sun.color
+                                   * rsm.texel_size_m ** 2, np.inf)
+    previous = {}
+    if keep_edits:
+        for number in range(2, settings.max_bounces + 1):
+            found = emit.previous_sources(scene, bounce=number).get(sun.name)
+            if found is not None:
+                previous[number] = found
+    steps = bounce_capture.further_bounces(
+        scene, view_layer, depsgraph, corners, sun.name, lights.shifted(rsm.origin_m),
+        bounce.flux_weighted_albedo(rsm.flux_w, albedo), rsm.texel_size_m, limits,
+        settings.resolution, settings.mode, settings.max_bounces, settings.bounce_threshold,
+        settings.shadows, previous)
+    while True:
+        try:
+            fraction = next(steps)
+        except StopIteration as finished:
+            return finished.value
+        yield "bounce", base + (0.9 + 0.1 * fraction) * share

@@ -48,6 +48,12 @@ def build_parser() -> argparse.ArgumentParser:
                       help="most generated lights, 0 for no limit (default: the scene's)")
     bake.add_argument("--shadows", choices=("on", "off", "auto"), default=None,
                       help="shadows of the generated lights (default: the scene's setting)")
+    bake.add_argument("--max-bounces", type=int, default=None,
+                      help="bounces of sun light to bake, 1 for the first only "
+                           "(default: the scene's setting)")
+    bake.add_argument("--bounce-threshold", type=float, default=None,
+                      help="simulate a further bounce only above this fraction of the first "
+                           "bounce's light (default: the scene's setting)")
     bake.add_argument("--rebake-all", action="store_true",
                       help="discard hand edits to generated lights and bring back deleted ones")
     bake.add_argument("--quiet", action="store_true", help="print errors only")
@@ -88,6 +94,12 @@ def _add_evaluate_parser(commands) -> None:
     evaluate.add_argument("--texel-resolution", type=int, default=None,
                           help="RSM resolution of the one-light-per-texel reference "
                                "(default: --resolution; 0 skips it)")
+    evaluate.add_argument("--bounces", type=int, default=1,
+                          help="diffuse bounces of the ground truth (Cycles DiffInd with this "
+                               "many), and the bake's max bounces (default 1)")
+    evaluate.add_argument("--bounce-threshold", type=float, default=0.05,
+                          help="the bake's threshold for simulating a further bounce "
+                               "(default 0.05)")
     evaluate.add_argument("--no-light-noise", action="store_true",
                           help="render the Cycles lights once (no noise figure for them)")
 
@@ -157,6 +169,9 @@ def _bake_command(args, open_file: bool) -> int:
             else args.intensity,
             light_budget=stored.light_budget if args.budget is None else args.budget,
             shadows=stored.shadows if args.shadows is None else args.shadows.upper(),
+            max_bounces=stored.max_bounces if args.max_bounces is None else args.max_bounces,
+            bounce_threshold=stored.bounce_threshold if args.bounce_threshold is None
+            else args.bounce_threshold,
         ).validated()
     except (ValueError, BakeError) as error:
         raise _CommandError(str(error), EXIT_USAGE) from error

@@ -26,7 +26,10 @@ def _settings(args):
             bake=BakeSettings(sun_name=args.sun, engine=args.engine.upper(),
                               resolution=args.resolution, mode=args.mode,
                               limits=MatchLimits(args.distance, args.direction, args.color,
-                                                 args.depth)),
+                                                 args.depth),
+                              max_bounces=args.bounces,
+                              bounce_threshold=args.bounce_threshold),
+            bounces=args.bounces,
             image_px=args.size, truth_samples=args.samples, light_samples=args.samples,
             eevee=not args.no_eevee, eevee_samples=args.eevee_samples,
             eevee_max_lights=args.eevee_max_lights,
@@ -90,5 +93,7 @@ def evaluate_command(args, open_file: bool) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as stream:
             json.dump(evaluation.as_dict(), stream, indent=2)
+    for line in evaluation.baked.report.decision_lines():
+        print(f"indirect_spotlights: decided {line}", file=sys.stderr)
     print(_summary(evaluation), file=sys.stderr)
     return EXIT_OK

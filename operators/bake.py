@@ -8,7 +8,7 @@ from ..bake.errors import BakeError
 from ..bake.pipeline import bake, bake_steps
 
 _STAGE_TEXT = {"capture": "Capturing the sun's view", "cluster": "Clustering texels",
-               "emit": "Emitting lights"}
+               "emit": "Emitting lights", "bounce": "Simulating further bounces"}
 
 
 class _BakeOperator:

@@ -7,7 +7,7 @@ import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty,
                        IntProperty, PointerProperty, StringProperty)
 
-from ..bake import emit
+from ..bake import bounce, emit
 from ..bake.matching import MatchLimits
 from ..bake.pipeline import BakeReport, BakeSettings
 from . import presets
@@ -47,6 +47,7 @@ class IndirectSpotlightsSource(bpy.types.PropertyGroup):
     position_m: FloatVectorProperty(size=3, subtype="TRANSLATION", unit="LENGTH")
     normal: FloatVectorProperty(size=3, subtype="DIRECTION")
     radius_m: FloatProperty(unit="LENGTH")
+    bounce: IntProperty(default=1, description="Which bounce of the sun's light it carried")
 
 
 class IndirectSpotlightsSun(bpy.types.PropertyGroup):
@@ -117,6 +118,17 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                ("AUTO", "Automatic", "Shadows only for lights with lit geometry in front "
                                      "of them that could block their light")],
         default="ON")
+    max_bounces: IntProperty(
+        name="Max Bounces", default=1, min=1, max=bounce.MAX_BOUNCES,
+        description="Bounces of sun light to bake; 1 bakes the sun's first bounce only. "
+                    "Each further bounce lights the scene from the previous bounce's lights "
+                    "and is simulated only where it adds more than the threshold")
+    bounce_threshold: FloatProperty(
+        name="Bounce Threshold", default=bounce.DEFAULT_THRESHOLD, min=0.0, max=1.0,
+        subtype="FACTOR",
+        description="Simulate a further bounce only when its estimated light on the "
+                    "surfaces exceeds this fraction of the first bounce's (from the albedos "
+                    "and how enclosed the lit region is)")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="Collection that holds the generated lights")
@@ -170,7 +182,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
             limits=MatchLimits(distance_m=self.distance_m, direction=self.direction,
                                color=self.color, depth_m=self.depth_m),
             bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
-            shadows=self.shadows)
+            shadows=self.shadows, max_bounces=self.max_bounces,
+            bounce_threshold=self.bounce_threshold)
 
     def store_report(self, report: BakeReport) -> None:
         self.last_lights = report.lights
@@ -222,6 +235,8 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
     texel_count: IntProperty(name="Texels", default=0)
     area_m2: FloatProperty(name="Area", default=0.0, unit="AREA",
                            description="Surface area the light's texels cover, m²")
+    bounce: IntProperty(name="Bounce", default=1,
+                        description="Which bounce of the sun's light this light carries")
 
 
 classes = (IndirectSpotlightsSource, IndirectSpotlightsSun, IndirectSpotlightsSettings,

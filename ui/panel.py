@@ -62,6 +62,10 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
         controls.prop(settings, "bounce_intensity")
         controls.prop(settings, "light_budget")
         controls.prop(settings, "shadows")
+        controls.prop(settings, "max_bounces")
+        row = controls.row()
+        row.active = settings.max_bounces > 1
+        row.prop(settings, "bounce_threshold")
 
         layout.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
         row = layout.row(align=True)
@@ -146,6 +150,7 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         column.prop(tag, "flux_w")
         column.prop(tag, "texel_count")
         column.prop(tag, "area_m2")
+        column.prop(tag, "bounce")
 
 
 class DATA_PT_indirect_sun(_LightDataPanel, bpy.types.Panel):

@@ -1,0 +1,320 @@
+"""Further bounces, the Blender part: estimate, render the lights' view, cluster (bpy).
+
+For bounce n (n >= 2): the bounce n-1 lights are grouped by position (bounce.light_groups);
+for each group a temporary scene holds the level's geometry and only that group's lights
+(the sun and every other lamp left out, capture.temporary_render_scene), and a Cycles
+equirectangular camera at the group's flux-weighted centre renders Position, Normal,
+DiffCol and DiffDir. Every surface pixel becomes a texel of bounce n (bounce.reflected_texels)
+and the texels of all groups are clustered like an RSM into bounce n's lights.
+
+Before any render, the bounce's light on the receivers is estimated from the previous
+bounce's albedo and from ray casts of the light the previous lights emit (how much of it hits
+geometry: how enclosed the lit region is); below the threshold the bounce is skipped.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+from mathutils import Matrix, Vector
+
+from . import bounce, capture, clustering, exr, ownership
+from .clustering import AggregateLights
+from .errors import BakeError
+from .matching import MatchLimits
+from .units import spot_power_and_color
+
+GROUPS = 8
+"""Panoramic renders per bounce: the previous bounce's lights are split into at most this
+many groups by position, each seen from its own centre."""
+
+SAMPLES = 32
+"""Cycles samples per pixel of a panoramic render (noise averages out over a cluster)."""
+
+RAYS = 512
+"""Ray casts that estimate how much of the lights' emitted flux hits geometry."""
+
+EPSILON_M = 1e-4
+
+
+@dataclass
+class BounceLights:
+    """The lights of one further bounce (world space), the texels they came from and
+    whether each light casts shadows (k,) bool."""
+
+    bounce: int
+    lights: AggregateLights
+    texels: bounce.BounceTexels
+    shadows: np.ndarray
+
+
+@dataclass
+class FurtherBounces:
+    """What the further bounces of one sun produced: lights (world space), the decisions
+    (Decision.as_dict()) and per-bounce figures."""
+
+    bounces: list[BounceLights] = field(default_factory=list)
+    decisions: list[dict] = field(default_factory=list)
+    figures: list[dict] = field(default_factory=list)
+
+    @property
+    def texels(self) -> int:
+        return sum(item.texels.count for item in self.bounces)
+
+    @property
+    def flux_texels_w(self) -> np.ndarray:
+        return sum((item.texels.flux_w.sum(axis=0) for item in self.bounces), np.zeros(3))
+
+
+def hit_fraction(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
+                 lights: AggregateLights, offset_m: float, distance_m: float,
+                 count: int = RAYS, seed: int = 0) -> float:
+    """Fraction of the lights' emitted flux that hits geometry within distance_m (ray casts
+    from where the lights are emitted, distributed as their light; world space)."""
+    positions = lights.positions_m + lights.directions * offset_m
+    origins, directions = bounce.emitted_rays(positions, lights.directions, lights.flux_w,
+                                              count, seed)
+    if len(origins) == 0:
+        return 0.0
+    hits = 0
+    for origin, direction in zip(origins + directions * EPSILON_M, directions):
+        hits += bool(scene.ray_cast(depsgraph, Vector(origin.tolist()),
+                                    Vector(direction.tolist()), distance=distance_m)[0])
+    return hits / len(origins)
+
+
+def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float) -> np.ndarray:
+    """Where a group's panoramic camera stands: at the emitting point of the group's light
+    nearest to its flux-weighted centre (the centre itself can fall inside geometry, e.g.
+    between the floor round a block and the block's top), moved along that light's direction
+    by up to 4 offsets (half the way to geometry, if that is nearer)."""
+    weight = lights.flux_w.sum(axis=1)
+    emitting = lights.positions_m + lights.directions * offset_m
+    centre = emitting.T @ weight / weight.sum()
+    nearest = int(np.argmin(np.sum((emitting - centre) ** 2, axis=1)))
+    start, direction = emitting[nearest], lights.directions[nearest]
+    step = 4.0 * offset_m
+    hit, location, *_ = scene.ray_cast(depsgraph, Vector(start.tolist()),
+                                       Vector(direction.tolist()), distance=step)
+    if hit:
+        step = 0.5 * float((np.array(location) - start) @ direction)
+    return start + direction * max(step, 0.0)
+
+
+def _configure(temp: bpy.types.Scene, layer_name: str, size: tuple[int, int], path: str) -> None:
+    render = temp.render
+    render.engine = "CYCLES"
+    capture.plain_exr_output(render, size, path)
+    render.filter_size = 0.01
+    render.image_settings.exr_codec = "ZIP"
+    render.use_simplify = False
+    cycles = temp.cycles
+    cycles.device = "CPU"
+    cycles.samples = SAMPLES
+    cycles.use_adaptive_sampling = False
+    cycles.use_denoising = False
+    cycles.max_bounces = 0  # the lights' direct light only: DiffDir
+    cycles.seed = 0
+    cycles.light_sampling_threshold = 0.0  # weak lights must not be dropped
+    cycles.sample_clamp_direct = 0.0
+    cycles.film_exposure = 1.0
+    cycles.caustics_reflective = cycles.caustics_refractive = False
+    layer = temp.view_layers[layer_name]
+    layer.samples = 0
+    layer.use_pass_position = True
+    layer.use_pass_normal = True
+    layer.use_pass_diffuse_color = True
+    layer.use_pass_diffuse_direct = True
+    layer.use_pass_z = True
+
+
+def render_group_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
+                      lights: AggregateLights, offset_m: float, camera_m: np.ndarray,
+                      size: tuple[int, int], origin_m: np.ndarray,
+                      directory: str) -> bounce.BounceTexels:
+    """The texels lit by `lights` (world space, emitted offset_m off their surfaces) that an
+    equirectangular camera at camera_m (3,) m sees; positions in world space.
+
+    size : (width, height) pixels, width = 2 height. origin_m : render origin (exact in
+    float32). The user's scene is only read.
+    """
+    width, height = size
+    power_w, color = spot_power_and_color(lights.flux_w)
+    with capture.temporary_render_scene(scene, view_layer, origin_m, "bounce") as temp:
+        camera_data = bpy.data.cameras.new("IndirectSpotlights bounce camera")
+        camera = bpy.data.objects.new("IndirectSpotlights bounce camera", camera_data)
+        temp.collection.objects.link(camera)
+        camera_data.type = "PANO"
+        camera_data.panorama_type = "EQUIRECTANGULAR"
+        camera_data.latitude_min, camera_data.latitude_max = -np.pi / 2.0, np.pi / 2.0
+        camera_data.longitude_min, camera_data.longitude_max = -np.pi, np.pi
+        camera_data.clip_start = EPSILON_M
+        camera_data.clip_end = 1e6
+        # Local +Y (the image's up) along world +Z: the top rows look up.
+        matrix = Matrix.Rotation(np.pi / 2.0, 4, "X")
+        matrix.translation = Vector((np.asarray(camera_m) - origin_m).tolist())
+        camera.matrix_world = matrix
+        temp.camera = camera
+        positions = lights.positions_m + lights.directions * offset_m - origin_m
+        for row in np.flatnonzero(power_w > 0.0):
+            data = bpy.data.lights.new("IndirectSpotlights bounce light", "SPOT")
+            data.spot_size, data.spot_blend = np.pi, 1.0
+            data.energy = float(power_w[row])
+            data.color = color[row].tolist()
+            data.shadow_soft_size = 0.0
+            data.use_shadow = True
+            ob = bpy.data.objects.new("IndirectSpotlights bounce light", data)
+            ob.location = positions[row].tolist()
+            ob.rotation_mode = "QUATERNION"
+            ob.rotation_quaternion = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
+            temp.collection.objects.link(ob)
+        path = os.path.join(directory, "bounce.exr")
+        _configure(temp, view_layer.name, size, path)
+        capture.render_still(temp, view_layer.name, path, "Cycles render of a bounce's view")
+    try:
+        channels = exr.read_channels(path)
+        layer = view_layer.name
+        depth = exr.read_pass(channels, layer, "depth", 1)[:, :, 0]
+        hit = np.isfinite(depth) & (depth > 0.0) & (depth < 1e9)
+        passes = {key: exr.read_pass(channels, layer, key, 3)[hit].astype(np.float64)
+                  for key in ("position", "normal", "diffuse_color", "diffuse_direct")}
+    except exr.ExrError as error:
+        raise BakeError(str(error)) from error
+    finally:
+        os.remove(path)
+    rows = np.nonzero(hit)[0]
+    solid_angle = bounce.equirect_row_solid_angle_sr(height, width)[rows]
+    texels = bounce.reflected_texels(passes["position"], passes["normal"],
+                                     passes["diffuse_color"], passes["diffuse_direct"],
+                                     np.asarray(camera_m) - origin_m, solid_angle,
+                                     np.flatnonzero(hit))
+    return bounce.BounceTexels(texels.positions_m + origin_m, *(
+        getattr(texels, name) for name in ("normals", "flux_w", "received_w", "surface_area_m2",
+                                           "albedo", "grazing", "pixel_index")))
+
+
+def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
+                    depsgraph: bpy.types.Depsgraph, corners: np.ndarray, sun_name: str,
+                    first_lights: AggregateLights, first_albedo: float, offset_m: float,
+                    limits: MatchLimits, resolution: int, mode: str, max_bounces: int,
+                    threshold: float, shadows: str, previous: dict | None = None):
+    """Generator: yields the fraction of the further bounces done, returns FurtherBounces.
+
+    first_lights : the sun's bounce-1 lights, world space, at flux as baked (intensity 1).
+    first_albedo : flux-weighted albedo of the sun-lit texels (bounce.flux_weighted_albedo).
+    resolution : the RSM's; each panoramic render is resolution x resolution / 2 pixels.
+    previous : {bounce: ownership sources (positions, normals, radii, owned)} of this sun's
+    lights of earlier bakes, whose kept or deleted lights own their texels.
+    """
+    result = FurtherBounces()
+    level_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
+    origin = capture.render_origin(corners)
+    width = max(8, int(resolution))
+    size = (width, max(4, width // 2))
+    lights, albedo = first_lights, first_albedo
+    first_received_w = 0.0  # the first bounce's light on its receivers (ray-cast estimate)
+    fraction, hits, stopped = 1.0, 0.0, ""
+    for number in range(2, max_bounces + 1):
+        figures = {"sun": sun_name, "albedo": albedo}
+        if stopped:  # later bounces carry less again: the same factors once more
+            fraction *= albedo * hits
+            result.decisions.append(bounce.bounce_decision(
+                number, fraction, threshold, figures, stopped).as_dict())
+            continue
+        hits = (hit_fraction(scene, depsgraph, lights, offset_m, 2.0 * level_m)
+                if lights.count else 0.0)
+        # The previous bounce's light on its receivers, relative to the first bounce's.
+        received_w = float(lights.flux_w.sum()) * hits
+        if number == 2:
+            first_received_w = received_w
+        else:
+            fraction = received_w / first_received_w if first_received_w > 0 else 0.0
+        estimate = fraction * albedo * hits
+        figures |= {"hit_fraction": hits, "rays": RAYS}
+        reason = f"albedo {albedo:.2f} x enclosure {hits:.2f}"
+        if number > 2:
+            reason = f"bounce {number - 1} at {fraction:.1%} x " + reason
+        decision = bounce.bounce_decision(number, estimate, threshold, figures, reason)
+        fraction = estimate
+        if decision.decided != "simulated":
+            result.decisions.append(decision.as_dict())
+            stopped = f"bounce {number} was skipped"
+            continue
+        groups = bounce.light_groups(lights.positions_m, lights.directions, lights.flux_w,
+                                     GROUPS, level_m)
+        group_count = int(groups.max()) + 1
+        parts, views = [], []
+        directory = tempfile.mkdtemp(prefix="indirect_spotlights_bounce_")
+        try:
+            for group in range(group_count):
+                subset = _subset(lights, groups == group)
+                camera_m = _camera_position(scene, depsgraph, subset, offset_m)
+                texels = render_group_view(scene, view_layer, subset, offset_m, camera_m,
+                                           size, origin, directory)
+                parts.append(texels)
+                # What the camera misses: the flux its lights put on geometry (ray casts)
+                # against what the camera saw arrive.
+                group_hits = hit_fraction(scene, depsgraph, subset, offset_m, 2.0 * level_m,
+                                          count=RAYS // 2, seed=group + 1)
+                views.append({"lights": subset.count, "camera_m": camera_m.tolist(),
+                              "emitted_w": float(subset.flux_w.sum()),
+                              "expected_received_w": float(subset.flux_w.sum()) * group_hits,
+                              "captured_received_w": float(texels.received_w.sum())})
+                yield (number - 2 + (group + 1) / group_count) / (max_bounces - 1)
+        finally:
+            shutil.rmtree(directory, ignore_errors=True)
+        texels = bounce.BounceTexels.concatenate(parts)
+        claimed = 0
+        if previous and number in previous and texels.count:
+            on_source = ownership.claimed_texels(
+                texels.positions_m, texels.normals, *previous[number], limits,
+                float(np.sqrt(np.median(texels.surface_area_m2))))
+            claimed = int(on_source.sum())
+            texels = texels.without(on_source)
+        received = float(texels.received_w.sum())
+        reflected = float(texels.flux_w.sum())
+        expected = sum(view["expected_received_w"] for view in views)
+        figures |= {
+            "texels": texels.count, "groups": group_count, "pixels_per_view": size[0] * size[1],
+            "emitted_w": float(lights.flux_w.sum()), "received_w": received,
+            "reflected_w": reflected,
+            "received_albedo": reflected / received if received > 0 else 0.0,
+            "camera_coverage": received / expected if expected > 0 else 0.0,
+            "grazing_flux_fraction": (float(texels.flux_w[texels.grazing].sum()) / reflected
+                                      if reflected > 0 else 0.0),
+            "texels_owned_by_kept_lights": claimed, "views": views}
+        if texels.count == 0:
+            result.decisions.append(decision.as_dict() | {"figures": decision.figures | figures})
+            result.figures.append(figures)
+            stopped = f"bounce {number} found no lit surface"
+            hits = 0.0
+            continue
+        local = texels.positions_m - origin
+        new = clustering.cluster(local, texels.normals, texels.flux_w, texels.surface_area_m2,
+                                 mode, limits)
+        if shadows == "AUTO":
+            casts = ownership.lights_needing_shadows(
+                new.positions_m, new.directions, new.labels, local,
+                reach_m=4.0 * limits.distance_m, clearance_m=limits.depth_m)
+        else:
+            casts = np.full(new.count, shadows == "ON")
+        new = new.shifted(origin)
+        figures |= {"lights": new.count, "flux_lights_w": float(new.flux_w.sum())}
+        result.decisions.append(decision.as_dict() | {"figures": decision.figures | figures})
+        result.figures.append(figures)
+        result.bounces.append(BounceLights(number, new, texels, casts))
+        lights = new
+        albedo = bounce.flux_weighted_albedo(texels.flux_w, texels.albedo)
+    return result
+
+
+def _subset(lights: AggregateLights, member: np.ndarray) -> AggregateLights:
+    return AggregateLights(lights.positions_m[member], lights.directions[member],
+                           lights.flux_w[member], lights.texel_count[member],
+                           lights.area_m2[member], np.zeros(0, dtype=np.int64),
+                           lights.radius_m[member])
