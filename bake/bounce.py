@@ -12,7 +12,8 @@ reflective shadow map into the next bounce's lights.
 
 Whether a further bounce is worth it is estimated before rendering: the light a bounce puts on
 the receivers, relative to the first bounce's, is about (the previous bounce's fraction) x
-(the receivers' albedo) x (the fraction of the lights' emitted flux that hits geometry at all).
+(the receivers' albedo) x (how much of the light reflected where the previous bounce's light
+lands hits geometry again: the lit region's enclosure, from ray casts).
 """
 
 from __future__ import annotations
@@ -171,34 +172,63 @@ def light_groups(positions_m: np.ndarray, directions: np.ndarray, flux_w: np.nda
     return labels.astype(np.int64)
 
 
-def emitted_rays(positions_m: np.ndarray, directions: np.ndarray, flux_w: np.ndarray,
-                 count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Rays (origins (count, 3) m, directions (count, 3) unit) distributed as the light that
-    180°/blend-1 spot lights emit: a light is picked in proportion to its flux and a
-    direction from its intensity profile smoothstep(cos) (notes/blender-facts.md), by
-    rejection from cosine-weighted directions. Deterministic for a seed."""
-    weight = np.asarray(flux_w, dtype=np.float64).sum(axis=1)
-    if len(weight) == 0 or weight.sum() <= 0.0 or count < 1:
-        return np.zeros((0, 3)), np.zeros((0, 3))
-    rng = np.random.default_rng(seed)
-    picked = rng.choice(len(weight), size=count, p=weight / weight.sum())
+def _spot_directions(count: int, rng: np.random.Generator) -> np.ndarray:
+    """Directions (count, 3) round +Z distributed as a 180°/blend-1 spot's intensity
+    smoothstep(cos) (notes/blender-facts.md), by rejection from cosine-weighted ones."""
     local = np.zeros((0, 3))
     while len(local) < count:
-        u1, u2, u3 = rng.random((3, 4 * count))
+        u1, u2, u3 = rng.random((3, 4 * count + 16))
         cos = np.sqrt(u1)  # cosine-weighted
         accept = u3 < (3.0 * cos - 2.0 * cos * cos) / 1.125  # smoothstep(c) / c, max 1.125
         sin = np.sqrt(1.0 - cos * cos)
         phi = 2.0 * np.pi * u2
         batch = np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1)[accept]
         local = np.vstack([local, batch])
-    local = local[:count]
-    normal = np.asarray(directions, dtype=np.float64)[picked]
-    helper = np.where(np.abs(normal[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    tangent = np.cross(helper, normal)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    bitangent = np.cross(normal, tangent)
-    rays = local[:, :1] * tangent + local[:, 1:2] * bitangent + local[:, 2:] * normal
+    return local[:count]
+
+
+def emitted_rays(positions_m: np.ndarray, directions: np.ndarray, flux_w: np.ndarray,
+                 count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Rays (origins (count, 3) m, directions (count, 3) unit) distributed as the light that
+    180°/blend-1 spot lights emit: a light is picked in proportion to its flux and a
+    direction from its intensity profile. Deterministic for a seed."""
+    weight = np.asarray(flux_w, dtype=np.float64).sum(axis=1)
+    if len(weight) == 0 or weight.sum() <= 0.0 or count < 1:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    rng = np.random.default_rng(seed)
+    picked = rng.choice(len(weight), size=count, p=weight / weight.sum())
+    rays = _around(_spot_directions(count, rng), np.asarray(directions, dtype=np.float64)[picked])
     return np.asarray(positions_m, dtype=np.float64)[picked], rays
+
+
+def rays_per_light(positions_m: np.ndarray, directions: np.ndarray, per_light: int,
+                   seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """per_light rays from every light (k, 3), distributed as its light: (origins (k*m, 3),
+    directions (k*m, 3), the light of each ray (k*m,) int64). Deterministic for a seed."""
+    k = len(positions_m)
+    owner = np.repeat(np.arange(k), per_light)
+    rays = _around(_spot_directions(k * per_light, np.random.default_rng(seed)),
+                   np.asarray(directions, dtype=np.float64)[owner])
+    return np.asarray(positions_m, dtype=np.float64)[owner], rays, owner
+
+
+def reflected_rays(normals: np.ndarray, seed: int = 0) -> np.ndarray:
+    """One cosine-weighted direction (m, 3) round each unit normal (m, 3): the directions
+    diffuse (Lambertian) reflection sends light in. Deterministic for a seed."""
+    normals = np.asarray(normals, dtype=np.float64)
+    u1, u2 = np.random.default_rng(seed).random((2, len(normals)))
+    cos, phi = np.sqrt(u1), 2.0 * np.pi * u2
+    sin = np.sqrt(1.0 - cos * cos)
+    return _around(np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1), normals)
+
+
+def _around(local: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Directions (m, 3) given in a frame whose +Z is each normal (m, 3), in world space."""
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    tangent = np.cross(helper, normals)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    bitangent = np.cross(normals, tangent)
+    return local[:, :1] * tangent + local[:, 1:2] * bitangent + local[:, 2:] * normals
 
 
 def bounce_decision(bounce: int, estimate: float, threshold: float, figures: dict,

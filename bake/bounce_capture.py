@@ -8,8 +8,9 @@ DiffCol and DiffDir. Every surface pixel becomes a texel of bounce n (bounce.ref
 and the texels of all groups are clustered like an RSM into bounce n's lights.
 
 Before any render, the bounce's light on the receivers is estimated from the previous
-bounce's albedo and from ray casts of the light the previous lights emit (how much of it hits
-geometry: how enclosed the lit region is); below the threshold the bounce is skipped.
+bounce's albedo and from ray casts: rays distributed as the previous lights' light, and from
+where they land, cosine-weighted rays of the reflected light; the fraction of those that hit
+geometry again says how enclosed the lit region is. Below the threshold the bounce is skipped.
 """
 
 from __future__ import annotations
@@ -30,8 +31,20 @@ from .matching import MatchLimits
 from .units import spot_power_and_color
 
 GROUPS = 8
-"""Panoramic renders per bounce: the previous bounce's lights are split into at most this
-many groups by position, each seen from its own centre."""
+"""The previous bounce's lights are first split into at most this many groups by position
+and facing, each seen by a panoramic camera of its own."""
+
+MAX_VIEWS = 2 * GROUPS
+"""Most panoramic renders per bounce: a group whose camera misses much of the light its
+lights put on geometry (coverage below MIN_COVERAGE) is split in two and rendered again,
+while renders are left."""
+
+MIN_COVERAGE = 0.7
+
+RAYS_PER_LIGHT = (8, 64)
+"""Ray casts per light (fewest, most; about 4096 in all) that measure how much of each
+light's flux lands on geometry: lights whose light all escapes are not rendered, and the
+groups are weighted by the flux that lands."""
 
 SAMPLES = 32
 """Cycles samples per pixel of a panoramic render (noise averages out over a cluster)."""
@@ -71,29 +84,63 @@ class FurtherBounces:
         return sum((item.texels.flux_w.sum(axis=0) for item in self.bounces), np.zeros(3))
 
 
-def hit_fraction(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
-                 lights: AggregateLights, offset_m: float, distance_m: float,
-                 count: int = RAYS, seed: int = 0) -> float:
-    """Fraction of the lights' emitted flux that hits geometry within distance_m (ray casts
-    from where the lights are emitted, distributed as their light; world space)."""
+def _cast(scene, depsgraph, origins: np.ndarray, directions: np.ndarray, distance_m: float):
+    """Ray casts (world space): hit (m,) bool, locations (m, 3), normals (m, 3)."""
+    hit = np.zeros(len(origins), dtype=bool)
+    locations, normals = np.zeros((len(origins), 3)), np.zeros((len(origins), 3))
+    for row, (origin, direction) in enumerate(zip(origins + directions * EPSILON_M, directions)):
+        found, location, normal, *_ = scene.ray_cast(
+            depsgraph, Vector(origin.tolist()), Vector(direction.tolist()), distance=distance_m)
+        if found:
+            hit[row], locations[row], normals[row] = True, location, normal
+    return hit, locations, normals
+
+
+def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: AggregateLights,
+              offset_m: float, distance_m: float, count: int = RAYS,
+              seed: int = 0) -> tuple[float, float]:
+    """(hit_fraction, receiver_enclosure) of the lights' light, by ray casts (world space).
+
+    hit_fraction : the fraction of the lights' emitted flux that hits geometry within
+        distance_m (rays from where the lights are emitted, distributed as their light).
+    receiver_enclosure : the fraction of the light reflected where those rays land (cosine-
+        weighted rays from the hit points, on the side the light came from) that hits
+        geometry again: how enclosed the lit region is. The light that escapes to the sky
+        (a roof's) lights no receiver in either bounce, so it does not count here.
+    """
     positions = lights.positions_m + lights.directions * offset_m
     origins, directions = bounce.emitted_rays(positions, lights.directions, lights.flux_w,
                                               count, seed)
     if len(origins) == 0:
-        return 0.0
-    hits = 0
-    for origin, direction in zip(origins + directions * EPSILON_M, directions):
-        hits += bool(scene.ray_cast(depsgraph, Vector(origin.tolist()),
-                                    Vector(direction.tolist()), distance=distance_m)[0])
-    return hits / len(origins)
+        return 0.0, 0.0
+    hit, locations, normals = _cast(scene, depsgraph, origins, directions, distance_m)
+    if not hit.any():
+        return 0.0, 0.0
+    facing = np.where(np.einsum("ij,ij->i", normals[hit], directions[hit])[:, None] > 0.0,
+                      -normals[hit], normals[hit])
+    second = bounce.reflected_rays(facing, seed + 1)
+    again, *_ = _cast(scene, depsgraph, locations[hit] + facing * EPSILON_M, second, distance_m)
+    return float(hit.mean()), float(again.mean())
 
 
-def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float) -> np.ndarray:
+def landing_fractions(scene, depsgraph, lights: AggregateLights, offset_m: float,
+                      distance_m: float, seed: int = 0) -> np.ndarray:
+    """Per light (k,), the fraction of its emitted flux that hits geometry (ray casts)."""
+    if lights.count == 0:
+        return np.zeros(0)
+    per_light = int(np.clip(4096 // lights.count, *RAYS_PER_LIGHT))
+    origins, directions, owner = bounce.rays_per_light(
+        lights.positions_m + lights.directions * offset_m, lights.directions, per_light, seed)
+    hit, *_ = _cast(scene, depsgraph, origins, directions, distance_m)
+    return np.bincount(owner, weights=hit, minlength=lights.count) / per_light
+
+
+def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float,
+                     weight: np.ndarray) -> np.ndarray:
     """Where a group's panoramic camera stands: at the emitting point of the group's light
-    nearest to its flux-weighted centre (the centre itself can fall inside geometry, e.g.
+    nearest to its centre weighted by `weight` (k,), the flux that lands (the centre itself can fall inside geometry, e.g.
     between the floor round a block and the block's top), moved along that light's direction
     by up to 4 offsets (half the way to geometry, if that is nearer)."""
-    weight = lights.flux_w.sum(axis=1)
     emitting = lights.positions_m + lights.directions * offset_m
     centre = emitting.T @ weight / weight.sum()
     nearest = int(np.argmin(np.sum((emitting - centre) ** 2, axis=1)))
@@ -218,25 +265,25 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     size = (width, max(4, width // 2))
     lights, albedo = first_lights, first_albedo
     first_received_w = 0.0  # the first bounce's light on its receivers (ray-cast estimate)
-    fraction, hits, stopped = 1.0, 0.0, ""
+    fraction, enclosed, stopped = 1.0, 0.0, ""
     for number in range(2, max_bounces + 1):
         figures = {"sun": sun_name, "albedo": albedo}
         if stopped:  # later bounces carry less again: the same factors once more
-            fraction *= albedo * hits
+            fraction *= albedo * enclosed
             result.decisions.append(bounce.bounce_decision(
                 number, fraction, threshold, figures, stopped).as_dict())
             continue
-        hits = (hit_fraction(scene, depsgraph, lights, offset_m, 2.0 * level_m)
-                if lights.count else 0.0)
+        hits, enclosed = (enclosure(scene, depsgraph, lights, offset_m, 2.0 * level_m)
+                          if lights.count else (0.0, 0.0))
         # The previous bounce's light on its receivers, relative to the first bounce's.
         received_w = float(lights.flux_w.sum()) * hits
         if number == 2:
             first_received_w = received_w
         else:
             fraction = received_w / first_received_w if first_received_w > 0 else 0.0
-        estimate = fraction * albedo * hits
-        figures |= {"hit_fraction": hits, "rays": RAYS}
-        reason = f"albedo {albedo:.2f} x enclosure {hits:.2f}"
+        estimate = fraction * albedo * enclosed
+        figures |= {"hit_fraction": hits, "receiver_enclosure": enclosed, "rays": RAYS}
+        reason = f"albedo {albedo:.2f} x enclosure {enclosed:.2f}"
         if number > 2:
             reason = f"bounce {number - 1} at {fraction:.1%} x " + reason
         decision = bounce.bounce_decision(number, estimate, threshold, figures, reason)
@@ -245,27 +292,46 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             result.decisions.append(decision.as_dict())
             stopped = f"bounce {number} was skipped"
             continue
-        groups = bounce.light_groups(lights.positions_m, lights.directions, lights.flux_w,
-                                     GROUPS, level_m)
-        group_count = int(groups.max()) + 1
         parts, views = [], []
         directory = tempfile.mkdtemp(prefix="indirect_spotlights_bounce_")
         try:
-            for group in range(group_count):
-                subset = _subset(lights, groups == group)
-                camera_m = _camera_position(scene, depsgraph, subset, offset_m)
+            landing = landing_fractions(scene, depsgraph, lights, offset_m, 2.0 * level_m,
+                                        seed=number)
+            landed_w = lights.flux_w.sum(axis=1) * landing
+            rendered = np.flatnonzero(landed_w > 0.0)  # the others light nothing
+            groups = (bounce.light_groups(lights.positions_m[rendered],
+                                          lights.directions[rendered],
+                                          lights.flux_w[rendered] * landing[rendered, None],
+                                          GROUPS, level_m)
+                      if len(rendered) else np.zeros(0, dtype=np.int64))
+            queue = [rendered[groups == group] for group in range(int(groups.max(initial=-1)) + 1)]
+            while queue:
+                member = queue.pop(0)
+                subset = _subset(lights, member)
+                camera_m = _camera_position(scene, depsgraph, subset, offset_m, landed_w[member])
                 texels = render_group_view(scene, view_layer, subset, offset_m, camera_m,
                                            size, origin, directory)
-                parts.append(texels)
-                # What the camera misses: the flux its lights put on geometry (ray casts)
-                # against what the camera saw arrive.
-                group_hits = hit_fraction(scene, depsgraph, subset, offset_m, 2.0 * level_m,
-                                          count=RAYS // 2, seed=group + 1)
+                expected = float(landed_w[member].sum())
+                captured = float(texels.received_w.sum())
                 views.append({"lights": subset.count, "camera_m": camera_m.tolist(),
                               "emitted_w": float(subset.flux_w.sum()),
-                              "expected_received_w": float(subset.flux_w.sum()) * group_hits,
-                              "captured_received_w": float(texels.received_w.sum())})
-                yield (number - 2 + (group + 1) / group_count) / (max_bounces - 1)
+                              "expected_received_w": expected, "captured_received_w": captured})
+                # What the camera misses: the flux its lights land on geometry (ray casts)
+                # against what it saw arrive. A group that misses much is split and rendered
+                # again from two places, while renders are left.
+                if (captured < MIN_COVERAGE * expected and len(member) > 1
+                        and len(views) + len(queue) + 2 <= MAX_VIEWS):
+                    halves = bounce.light_groups(lights.positions_m[member],
+                                                 lights.directions[member],
+                                                 lights.flux_w[member] * landing[member, None],
+                                                 2, level_m)
+                    if halves.max() > 0:
+                        views[-1]["split"] = True
+                        queue.extend([member[halves == 0], member[halves == 1]])
+                        continue
+                parts.append(texels)
+                done = len(views) / (len(views) + len(queue))
+                yield (number - 2 + done) / (max_bounces - 1)
         finally:
             shutil.rmtree(directory, ignore_errors=True)
         texels = bounce.BounceTexels.concatenate(parts)
@@ -278,21 +344,21 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             texels = texels.without(on_source)
         received = float(texels.received_w.sum())
         reflected = float(texels.flux_w.sum())
-        expected = sum(view["expected_received_w"] for view in views)
+        expected = float(landed_w.sum())
         figures |= {
-            "texels": texels.count, "groups": group_count, "pixels_per_view": size[0] * size[1],
+            "texels": texels.count, "views": len(views), "pixels_per_view": size[0] * size[1],
             "emitted_w": float(lights.flux_w.sum()), "received_w": received,
             "reflected_w": reflected,
             "received_albedo": reflected / received if received > 0 else 0.0,
             "camera_coverage": received / expected if expected > 0 else 0.0,
             "grazing_flux_fraction": (float(texels.flux_w[texels.grazing].sum()) / reflected
                                       if reflected > 0 else 0.0),
-            "texels_owned_by_kept_lights": claimed, "views": views}
+            "texels_owned_by_kept_lights": claimed, "view_figures": views}
         if texels.count == 0:
             result.decisions.append(decision.as_dict() | {"figures": decision.figures | figures})
             result.figures.append(figures)
             stopped = f"bounce {number} found no lit surface"
-            hits = 0.0
+            enclosed = 0.0
             continue
         local = texels.positions_m - origin
         new = clustering.cluster(local, texels.normals, texels.flux_w, texels.surface_area_m2,

@@ -214,3 +214,54 @@ def test_sun_exactly_straight_up_message_names_the_elevation(baked):
     with pytest.raises(BakeError, match=r"elevation -90\.0°"):
         bake(bpy.context, SETTINGS)
     assert math.isclose(baked.objects["Sun"].rotation_quaternion[1], 1.0)
+
+
+BOUNCES = BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0)
+
+
+def test_a_bake_with_further_bounces_changes_nothing_but_the_generated_lights(baked):
+    before = _snapshot(baked)
+    report = bake(bpy.context, BOUNCES)
+    after = _snapshot(baked)
+    assert [d["decided"] for d in report.decisions] == ["simulated", "simulated"]  # two suns
+    assert {ob.indirect_spotlight.bounce for ob in emit.generated_lights(baked)} == {1, 2}
+    # No temporary scene, camera, lamp, collection or world is left behind.
+    generated = {name for name, *_ in after["generated"]}
+    for kind in before["ids"]:
+        left = set(after["ids"][kind]) - (generated if kind in ("objects", "lights") else set())
+        assert left == set(before["ids"][kind]) - {name for name, *_ in before["generated"]}
+    assert {key: value for key, value in after.items() if key not in ("generated", "ids")} == {
+        key: value for key, value in before.items() if key not in ("generated", "ids")}
+
+
+def test_a_failing_bounce_render_keeps_the_previous_bake(baked, monkeypatch):
+    from indirect_spotlights.bake import bounce_capture
+    before = _snapshot(baked)
+    original, calls = bounce_capture.render_group_view, []
+
+    def render_group_view(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise BakeError("simulated failure of a bounce's panoramic render")
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(bounce_capture, "render_group_view", render_group_view)
+    with pytest.raises(BakeError, match="panoramic render"):
+        bake(bpy.context, BOUNCES)
+    assert _snapshot(baked) == before
+
+
+def test_cancelling_while_a_bounce_renders_keeps_the_previous_bake(baked):
+    before = _snapshot(baked)
+
+    seen = []
+
+    def progress(stage, fraction):
+        seen.append(stage)
+        if seen.count("bounce") == 2:  # after the first panoramic render
+            raise BakeCancelled("cancelled")
+
+    with pytest.raises(BakeCancelled):
+        bake(bpy.context, BOUNCES, progress)
+    assert seen.count("bounce") == 2
+    assert _snapshot(baked) == before

@@ -1,0 +1,148 @@
+"""Further bounces through real Blender: the Cornell box with 2 bounces, an open ground plane
+that needs none, re-bakes and clearing, and the command line's settings."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+
+import builders
+from indirect_spotlights import cli
+from indirect_spotlights.bake import emit
+from indirect_spotlights.bake.errors import BakeError
+from indirect_spotlights.bake.pipeline import BakeSettings, bake
+from indirect_spotlights.demo import cornell_box
+
+
+def _by_bounce(scene) -> dict[int, list]:
+    found: dict[int, list] = {}
+    for ob in emit.generated_lights(scene):
+        found.setdefault(ob.indirect_spotlight.bounce, []).append(ob)
+    return found
+
+
+@pytest.fixture(scope="module")
+def cornell_two_bounces(addon):
+    """The Cornell box baked once with at most 2 bounces (module scope: one bake for the
+    tests that only read it)."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = cornell_box.build()
+    report = bake(bpy.context, BakeSettings(resolution=48, max_bounces=2))
+    return scene, report
+
+
+def test_cornell_box_with_two_bounces_emits_bounce_2_lights_carrying_the_reflected_flux(
+        cornell_two_bounces):
+    scene, report = cornell_two_bounces
+    (decision,) = report.decisions
+    assert decision["effect"] == "bounce 2" and decision["decided"] == "simulated"
+    figures = decision["figures"]
+    assert figures["estimated_fraction"] > figures["threshold"] == 0.05
+    lights = _by_bounce(scene)
+    assert set(lights) == {1, 2} and len(lights[2]) == figures["lights"] > 5
+    # The bounce-2 lights carry exactly the flux the captured surfaces reflect ...
+    flux_2 = emit.baked_flux_w(scene, lights[2]).sum()
+    assert flux_2 == pytest.approx(figures["reflected_w"], rel=1e-5)
+    # ... which is their albedo times the flux they received from the bounce-1 lights (the
+    # box's white, red and green walls: between 0.3 and 0.8 of it).
+    assert 0.3 < figures["received_albedo"] < 0.8
+    # The bounce-1 lights emit what the sun's texels reflect; the surfaces the panoramic
+    # cameras saw received less than the share that hits geometry (what they missed).
+    flux_1 = emit.baked_flux_w(scene, lights[1]).sum()
+    assert figures["emitted_w"] == pytest.approx(flux_1, rel=1e-5)
+    assert 0.5 < figures["camera_coverage"] < 1.1
+    assert figures["received_w"] < flux_1
+    # The report's flux check covers both bounces.
+    np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-6)
+    assert report.lights == len(lights[1]) + len(lights[2])
+    assert report.seconds["bounces"] > 0.0
+    assert any(line.startswith("bounce 2: simulated (estimated ") for line in
+               report.decision_lines())
+
+
+def test_bounce_lights_belong_to_their_sun_and_follow_its_intensity(cornell_two_bounces):
+    scene, _ = cornell_two_bounces
+    lights = _by_bounce(scene)[2]
+    sun = scene.objects["Sun"] if "Sun" in scene.objects else lights[0].indirect_spotlight.sun
+    assert all(ob.indirect_spotlight.sun == sun for ob in lights)
+    before = [ob.data.energy for ob in lights]
+    sun.indirect_sun.bounce_intensity = 2.0
+    assert [ob.data.energy for ob in lights] == pytest.approx([2.0 * e for e in before])
+    sun.indirect_sun.bounce_intensity = 1.0
+
+
+def test_open_ground_plane_decides_not_to_simulate_bounce_2_and_says_so(empty_scene):
+    builders.plane(empty_scene, "Ground", size=20.0, rgb=(0.8, 0.8, 0.8))
+    builders.sun(empty_scene, direction=(0.3, 0.2, -0.9))
+    report = bake(bpy.context, BakeSettings(resolution=32, max_bounces=3))
+    assert [(d["effect"], d["decided"]) for d in report.decisions] == [
+        ("bounce 2", "skipped"), ("bounce 3", "skipped")]
+    figures = report.decisions[0]["figures"]
+    assert figures["hit_fraction"] == 0.0 and figures["estimated_fraction"] == 0.0
+    assert set(_by_bounce(empty_scene)) == {1}
+    assert report.decision_lines()[0].startswith(
+        "bounce 2: skipped (estimated 0.0% of the first bounce's light on the receivers")
+
+
+def test_a_rebake_with_one_bounce_removes_the_bounce_lights_and_clear_removes_all(
+        empty_scene):
+    scene = cornell_box.build()
+    bake(bpy.context, BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0))
+    assert 2 in _by_bounce(scene)
+    records = {source.bounce for source in scene.indirect_spotlights.sources}
+    assert records == {1, 2}
+    report = bake(bpy.context, BakeSettings(resolution=32))
+    assert set(_by_bounce(scene)) == {1} and report.decisions == []
+    bake(bpy.context, BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0))
+    assert emit.remove_generated(scene) > 0
+    assert emit.generated_lights(scene) == [] and len(scene.indirect_spotlights.sources) == 0
+
+
+def test_a_kept_bounce_2_light_survives_a_rebake_and_is_not_doubled(empty_scene):
+    scene = cornell_box.build()
+    settings = BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0)
+    bake(bpy.context, settings)
+    strongest = max(_by_bounce(scene)[2], key=lambda ob: max(ob.indirect_spotlight.flux_w))
+    strongest.indirect_spotlight.keep = True
+    kept_flux = max(strongest.indirect_spotlight.flux_w)
+    report = bake(bpy.context, settings)
+    assert strongest.name in scene.objects and report.kept_lights == 1
+    assert report.decisions[0]["figures"]["texels_owned_by_kept_lights"] > 0
+    # No new bounce-2 light sits on the kept light's source with its flux again.
+    others = [ob for ob in _by_bounce(scene)[2] if ob != strongest]
+    nearest = min(others, key=lambda ob: (ob.location - strongest.location).length)
+    assert ((nearest.location - strongest.location).length > 1e-3
+            or max(nearest.indirect_spotlight.flux_w) < 0.5 * kept_flux)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("max_bounces", 0, "max bounces 0 is out of range"),
+    ("max_bounces", 5, "max bounces 5 is out of range"),
+    ("bounce_threshold", -0.1, "bounce threshold -0.1 must be 0..1"),
+    ("bounce_threshold", float("nan"), "bounce threshold nan must be 0..1"),
+])
+def test_bad_bounce_settings_fail_clearly(field, value, message):
+    with pytest.raises(BakeError, match=message):
+        BakeSettings(**{field: value}).validated()
+
+
+def test_the_command_line_takes_the_bounce_settings(empty_scene, tmp_path, capsys):
+    cornell_box.build()
+    path, output = str(tmp_path / "box.blend"), str(tmp_path / "baked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    assert cli.run(["bake", path, "--output", output, "--resolution", "32",
+                    "--max-bounces", "2", "--bounce-threshold", "0.01"], open_file=True) == 0
+    assert "decided bounce 2: simulated" in capsys.readouterr().err
+    assert cli.run(["bake", path, "--output", output, "--max-bounces", "7"],
+                   open_file=True) == cli.EXIT_USAGE
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "indirect_spotlights: error: max bounces 7 is out of range 1..4"]
+
+
+def test_the_panel_settings_reach_the_bake(empty_scene):
+    stored = empty_scene.indirect_spotlights
+    assert (stored.max_bounces, stored.bounce_threshold) == (1, pytest.approx(0.05))
+    stored.max_bounces, stored.bounce_threshold = 3, 0.2
+    settings = stored.to_bake_settings()
+    assert (settings.max_bounces, settings.bounce_threshold) == (3, pytest.approx(0.2))
