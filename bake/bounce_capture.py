@@ -264,7 +264,6 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     width = max(8, int(resolution))
     size = (width, max(4, width // 2))
     lights, albedo = first_lights, first_albedo
-    first_received_w = 0.0  # the first bounce's light on its receivers (ray-cast estimate)
     fraction, enclosed, stopped = 1.0, 0.0, ""
     for number in range(2, max_bounces + 1):
         figures = {"sun": sun_name, "albedo": albedo}
@@ -275,12 +274,9 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             continue
         hits, enclosed = (enclosure(scene, depsgraph, lights, offset_m, 2.0 * level_m)
                           if lights.count else (0.0, 0.0))
-        # The previous bounce's light on its receivers, relative to the first bounce's.
-        received_w = float(lights.flux_w.sum()) * hits
-        if number == 2:
-            first_received_w = received_w
-        else:
-            fraction = received_w / first_received_w if first_received_w > 0 else 0.0
+        # Each bounce puts (albedo x enclosure) of the previous one's light on the receivers.
+        # The chain uses the estimates, not the captured flux: a camera's misses would
+        # otherwise make the next bounce look smaller than it is.
         estimate = fraction * albedo * enclosed
         figures |= {"hit_fraction": hits, "receiver_enclosure": enclosed, "rays": RAYS}
         reason = f"albedo {albedo:.2f} x enclosure {enclosed:.2f}"

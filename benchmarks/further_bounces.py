@@ -1,9 +1,11 @@
 """Further bounces against Cycles with 2 and 3 diffuse bounces, on the suite scenes.
 
 For each scene (out/suite/*.blend, from benchmarks/suite_blends.py) the ground truth is
-rendered with 2 and with 3 diffuse bounces (DiffInd, two seeds each, bake/evaluate.py), then
-the scene is baked with max bounces 1, 2 and 3 (the bake decides which further bounces to
-simulate) and the lights alone are rendered with Cycles and compared with each truth.
+rendered with 1, 2 and 3 diffuse bounces (DiffInd, two seeds each, bake/evaluate.py): the
+truths' energies give each further bounce's real share of the first bounce's light in the
+camera's view, to hold against the bake's estimate. Then the scene is baked with max bounces
+1, 2 and 3 (the bake decides which further bounces to simulate) and the lights alone are
+rendered with Cycles and compared with each truth of as many bounces or more.
 
 Run: .venv/bin/python benchmarks/further_bounces.py [--scenes cornell,interior,outdoor,samurai]
         [--size 64] [--samples 64] [--resolution 128] [--json out/further_bounces.json]
@@ -54,13 +56,19 @@ def run_scene(name: str, args) -> list[dict]:
     try:
         with ev.evaluation_scene(scene) as temp:
             truths = {}
-            for bounces in (2, 3):
+            for bounces in (1, 2, 3):
                 truths[bounces] = ev.render_truth(temp, layer, suns,
                                                   replace(base, bounces=bounces), directory)
+            energy = {n: float(truth.image[truth.mask].sum()) for n, truth in truths.items()}
+            shares = {"bounce 2": energy[2] / energy[1] - 1.0,
+                      "bounce 3": (energy[3] - energy[2]) / energy[1]}
+            print(f"{name}: the truths' further bounces, in the camera's view: bounce 2 "
+                  f"{shares['bounce 2']:.1%}, bounce 3 {shares['bounce 3']:.1%} of bounce 1",
+                  flush=True)
             for max_bounces in (1, 2, 3):
                 settings = replace(base, bake=replace(base.bake, max_bounces=max_bounces))
                 # The lights do not depend on the truth they are compared with: render once.
-                report, lights = _bake_and_render(temp, layer, settings.bake, truths[2],
+                report, lights = _bake_and_render(temp, layer, settings.bake, truths[1],
                                                   settings, directory)
                 for bounces, truth in truths.items():
                     if max_bounces > bounces:
@@ -71,6 +79,7 @@ def run_scene(name: str, args) -> list[dict]:
                            "bounce_s": report.seconds.get("bounces", 0.0),
                            "error": error.block_relative_l1, "energy_ratio": error.energy_ratio,
                            "truth_noise": truth.noise.block_relative_l1,
+                           "truth_shares": shares,
                            "decisions": report.decisions}
                     rows.append(row)
                     decided = "; ".join(f"{d['effect']} {d['decided']} "

@@ -3,6 +3,8 @@ that needs none, re-bakes and clearing, and the command line's settings."""
 
 from __future__ import annotations
 
+import json
+
 import bpy
 import numpy as np
 import pytest
@@ -146,3 +148,22 @@ def test_the_panel_settings_reach_the_bake(empty_scene):
     stored.max_bounces, stored.bounce_threshold = 3, 0.2
     settings = stored.to_bake_settings()
     assert (settings.max_bounces, settings.bounce_threshold) == (3, pytest.approx(0.2))
+
+
+def test_evaluate_with_two_bounces_compares_with_a_two_bounce_truth(empty_scene, tmp_path,
+                                                                    capsys):
+    cornell_box.build()
+    report = tmp_path / "evaluation.json"
+    tiny = ["--resolution", "32", "--texel-resolution", "0", "--size", "32", "--samples", "16",
+            "--no-eevee", "--no-light-noise"]
+    assert cli.execute_cli(["evaluate", "--json", str(report), "--bounces", "2", *tiny]) == 0
+    assert "decided bounce 2: simulated" in capsys.readouterr().err
+    data = json.loads(report.read_text(encoding="utf-8"))
+    assert data["settings"]["bounces"] == 2 and data["settings"]["bake"]["max_bounces"] == 2
+    assert data["baked"]["decisions"][0]["effect"] == "bounce 2"
+    assert data["baked"]["bake_seconds"]["bounces"] > 0.0
+    # The two-bounce bake carries the box's second bounce: its light comes within the band
+    # the harness measured (0.88 at 64 px; one bounce alone gives 0.63 of this truth).
+    assert 0.7 < data["baked"]["cycles"]["error"]["energy_ratio"] < 1.15
+    assert cli.execute_cli(["evaluate", "--json", str(report), "--bounces", "0"]) == 2
+    assert "max bounces 0 is out of range" in capsys.readouterr().err
