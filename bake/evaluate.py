@@ -1,7 +1,8 @@
 """How close the baked lights come to real bounce light, and what they cost (bpy).
 
 Ground truth: Cycles path traces the sun's first diffuse bounce (max_bounces 1, no glossy,
-the DiffInd pass) from the scene camera, twice with different seeds: their difference is the
+the DiffInd pass; EvaluateSettings.bounces asks for more, against a bake of as many) from the
+scene camera, twice with different seeds: their difference is the
 truth's own noise. The bake: the generated lights alone (suns and other lamps hidden,
 max_bounces 0, the DiffDir pass), rendered with Cycles and with EEVEE. Both passes hold
 irradiance / pi without the seen surface's albedo (Cycles and EEVEE alike; measured), so they
