@@ -1,11 +1,14 @@
 """Further bounces, the Blender part: estimate, render the lights' view, cluster (bpy).
 
-For bounce n (n >= 2): the bounce n-1 lights are grouped by position (bounce.light_groups);
-for each group a temporary scene holds the level's geometry and only that group's lights
-(the sun and every other lamp left out, capture.temporary_render_scene), and a Cycles
-equirectangular camera at the group's flux-weighted centre renders Position, Normal,
-DiffCol and DiffDir. Every surface pixel becomes a texel of bounce n (bounce.reflected_texels)
-and the texels of all groups are clustered like an RSM into bounce n's lights.
+For bounce n (n >= 2): ray casts measure how much of each bounce n-1 light's flux lands on
+geometry; the lights whose light lands are grouped by position and facing
+(bounce.light_groups). For each group a temporary scene holds the level's geometry and only
+that group's lights (the sun and every other lamp left out, capture.temporary_render_scene),
+and a Cycles equirectangular camera at one of the group's lights renders Position, Normal,
+DiffCol and DiffDir. Every surface pixel becomes a texel of bounce n
+(bounce.reflected_texels). A group whose camera saw much less arrive than its lights land is
+split and rendered again. The texels of all groups are clustered like an RSM into bounce n's
+lights.
 
 Before any render, the bounce's light on the receivers is estimated from the previous
 bounce's albedo and from ray casts: rays distributed as the previous lights' light, and from
@@ -40,6 +43,7 @@ lights put on geometry (coverage below MIN_COVERAGE) is split in two and rendere
 while renders are left."""
 
 MIN_COVERAGE = 0.7
+"""A group's camera should see at least this fraction of the flux its lights land."""
 
 RAYS_PER_LIGHT = (8, 64)
 """Ray casts per light (fewest, most; about 4096 in all) that measure how much of each
@@ -50,7 +54,7 @@ SAMPLES = 32
 """Cycles samples per pixel of a panoramic render (noise averages out over a cluster)."""
 
 RAYS = 512
-"""Ray casts that estimate how much of the lights' emitted flux hits geometry."""
+"""Rays of a decision's estimate: from the lights, then one from each point they hit."""
 
 EPSILON_M = 1e-4
 
