@@ -77,6 +77,12 @@ class BounceTexels:
             "positions_m", "normals", "flux_w", "received_w", "surface_area_m2", "albedo",
             "grazing", "pixel_index")))
 
+    def scaled(self, factor: float) -> "BounceTexels":
+        """The same texels with flux and received flux times factor."""
+        return BounceTexels(self.positions_m, self.normals, self.flux_w * factor,
+                            self.received_w * factor, self.surface_area_m2, self.albedo,
+                            self.grazing, self.pixel_index)
+
     @staticmethod
     def concatenate(parts: list["BounceTexels"]) -> "BounceTexels":
         if not parts:

@@ -45,6 +45,12 @@ while renders are left."""
 MIN_COVERAGE = 0.7
 """A group's camera should see at least this fraction of the flux its lights land."""
 
+MAX_COMPENSATION = 4.0
+"""What a view's camera still misses after the splits is made up by scaling the flux of the
+surfaces it saw by expected / captured, at most by this factor (never down): the light's
+energy is kept, though it lands on the surfaces the camera saw. Measured on the suite
+(README, Further bounces)."""
+
 RAYS_PER_LIGHT = (8, 64)
 """Ray casts per light (fewest, most; about 4096 in all) that measure how much of each
 light's flux lands on geometry: lights whose light all escapes are not rendered, and the
@@ -329,7 +335,10 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
                         views[-1]["split"] = True
                         queue.extend([member[halves == 0], member[halves == 1]])
                         continue
-                parts.append(texels)
+                compensation = (min(expected / captured, MAX_COMPENSATION)
+                                if 0.0 < captured < expected else 1.0)
+                views[-1]["compensation"] = compensation
+                parts.append(texels.scaled(compensation))
                 done = len(views) / (len(views) + len(queue))
                 yield (number - 2 + done) / (max_bounces - 1)
         finally:
@@ -345,12 +354,15 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
         received = float(texels.received_w.sum())
         reflected = float(texels.flux_w.sum())
         expected = float(landed_w.sum())
+        captured = sum(view["captured_received_w"] for view in views
+                       if "compensation" in view)
         figures |= {
             "texels": texels.count, "views": len(views), "pixels_per_view": size[0] * size[1],
-            "emitted_w": float(lights.flux_w.sum()), "received_w": received,
+            "emitted_w": float(lights.flux_w.sum()), "landed_w": expected,
+            "captured_received_w": captured, "received_w": received,
             "reflected_w": reflected,
             "received_albedo": reflected / received if received > 0 else 0.0,
-            "camera_coverage": received / expected if expected > 0 else 0.0,
+            "camera_coverage": captured / expected if expected > 0 else 0.0,
             "grazing_flux_fraction": (float(texels.flux_w[texels.grazing].sum()) / reflected
                                       if reflected > 0 else 0.0),
             "texels_owned_by_kept_lights": claimed, "view_figures": views}

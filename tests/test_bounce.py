@@ -138,3 +138,11 @@ def test_reflected_rays_are_cosine_weighted_round_each_normal():
     np.testing.assert_allclose(np.linalg.norm(rays, axis=1), 1.0)
     cos = rays @ np.array([0.0, -1.0, 0.0])
     assert cos.min() >= 0.0 and math.isclose(cos.mean(), 2.0 / 3.0, abs_tol=0.005)
+
+
+def test_scaled_texels_keep_their_albedo_and_area():
+    texels = _view(np.array([[0.0, 0.0, -2.0]]), np.array([[0.0, 0.0, 1.0]]), rows=[64])
+    double = texels.scaled(2.0)
+    np.testing.assert_allclose(double.flux_w, 2.0 * texels.flux_w)
+    np.testing.assert_allclose(double.flux_w / double.received_w, 0.5)
+    np.testing.assert_array_equal(double.surface_area_m2, texels.surface_area_m2)
