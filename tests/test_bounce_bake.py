@@ -4,6 +4,7 @@ that needs none, re-bakes and clearing, and the command line's settings."""
 from __future__ import annotations
 
 import json
+import math
 
 import bpy
 import numpy as np
@@ -167,3 +168,38 @@ def test_evaluate_with_two_bounces_compares_with_a_two_bounce_truth(empty_scene,
     assert 0.7 < data["baked"]["cycles"]["error"]["energy_ratio"] < 1.15
     assert cli.execute_cli(["evaluate", "--json", str(report), "--bounces", "0"]) == 2
     assert "max bounces 0 is out of range" in capsys.readouterr().err
+
+
+def _closed_box(scene, albedo=0.5):
+    """A 4 m cube of six inward-facing grey walls centred on the origin."""
+    for name, location, rotation in [
+            ("Floor", (0, 0, -2), (0, 0, 0)), ("Ceiling", (0, 0, 2), (math.pi, 0, 0)),
+            ("East", (2, 0, 0), (0, -math.pi / 2, 0)), ("West", (-2, 0, 0), (0, math.pi / 2, 0)),
+            ("North", (0, 2, 0), (math.pi / 2, 0, 0)), ("South", (0, -2, 0), (-math.pi / 2, 0, 0))]:
+        builders.plane(scene, name, size=4.0, location=location,
+                       rgb=(albedo, albedo, albedo)).rotation_euler = rotation
+    bpy.context.view_layer.update()
+
+
+def test_a_light_in_a_closed_box_is_fully_enclosed_and_its_watt_all_arrives(empty_scene,
+                                                                            tmp_path):
+    from indirect_spotlights.bake import bounce_capture
+    from indirect_spotlights.bake.clustering import AggregateLights
+
+    _closed_box(empty_scene)
+    light = AggregateLights(np.array([[0.3, 0.2, -1.99]]), np.array([[0.0, 0.0, 1.0]]),
+                            np.array([[1.0, 1.0, 1.0]]), np.array([1]), np.array([1.0]),
+                            np.zeros(1, dtype=np.int64), np.array([0.0]))
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    assert bounce_capture.enclosure(empty_scene, depsgraph, light, 0.0, 20.0) == (1.0, 1.0)
+    texels = bounce_capture.render_group_view(
+        empty_scene, bpy.context.view_layer, light, 0.0, np.array([0.0, 0.0, 0.0]), (128, 64),
+        np.zeros(3), str(tmp_path))
+    # Every watt the spot emits lands on a wall the camera at the centre sees.
+    np.testing.assert_allclose(texels.received_w.sum(axis=0), 1.0, rtol=0.03)
+    np.testing.assert_allclose(texels.flux_w, 0.5 * texels.received_w, rtol=1e-6)
+    # The floor holding the light gets none of it (a 180° spot lights its own plane at 90°):
+    # the walls and ceiling, 80 m², are what was seen lit.
+    assert texels.surface_area_m2.sum() == pytest.approx(80.0, rel=0.03)
+    assert set(empty_scene.objects.keys()) == {"Floor", "Ceiling", "East", "West", "North",
+                                               "South"}
