@@ -259,7 +259,8 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
                     depsgraph: bpy.types.Depsgraph, corners: np.ndarray, sun_name: str,
                     first_lights: AggregateLights, first_albedo: float, offset_m: float,
                     limits: MatchLimits, resolution: int, mode: str, max_bounces: int,
-                    threshold: float, shadows: str, previous: dict | None = None):
+                    threshold: float, shadows: str, previous: dict | None = None,
+                    name_the_sun: bool = False):
     """Generator: yields the fraction of the further bounces done, returns FurtherBounces.
 
     first_lights : the sun's bounce-1 lights, world space, at flux as baked (intensity 1).
@@ -267,6 +268,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     resolution : the RSM's; each panoramic render is resolution x resolution / 2 pixels.
     previous : {bounce: ownership sources (positions, normals, radii, owned)} of this sun's
     lights of earlier bakes, whose kept or deleted lights own their texels.
+    name_the_sun : say in each decision's reason which sun it is about (several suns bake).
     """
     result = FurtherBounces()
     level_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
@@ -275,12 +277,13 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     size = (width, max(4, width // 2))
     lights, albedo = first_lights, first_albedo
     fraction, enclosed, stopped = 1.0, 0.0, ""
+    named = f"; sun '{sun_name}'" if name_the_sun else ""
     for number in range(2, max_bounces + 1):
         figures = {"sun": sun_name, "albedo": albedo}
         if stopped:  # later bounces carry less again: the same factors once more
             fraction *= albedo * enclosed
             result.decisions.append(bounce.bounce_decision(
-                number, fraction, threshold, figures, stopped).as_dict())
+                number, fraction, threshold, figures, stopped + named).as_dict())
             continue
         hits, enclosed = (enclosure(scene, depsgraph, lights, offset_m, 2.0 * level_m)
                           if lights.count else (0.0, 0.0))
@@ -292,7 +295,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
         reason = f"albedo {albedo:.2f} x enclosure {enclosed:.2f}"
         if number > 2:
             reason = f"bounce {number - 1} at {fraction:.1%} x " + reason
-        decision = bounce.bounce_decision(number, estimate, threshold, figures, reason)
+        decision = bounce.bounce_decision(number, estimate, threshold, figures, reason + named)
         fraction = estimate
         if decision.decided != "simulated":
             result.decisions.append(decision.as_dict())

@@ -265,7 +265,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             tick = time.perf_counter()
             further = yield from _further_bounces(scene, view_layer, depsgraph, corners, sun,
                                                   rsm, lights, limits, settings,
-                                                  keep_edits, base, share)
+                                                  keep_edits, base, share,
+                                                  len(lit_suns) > 1)
             seconds["bounces"] += time.perf_counter() - tick
             sun_batch = batches[-1]
             batches.extend(dataclasses.replace(sun_batch, lights=item.lights,
@@ -291,7 +292,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
 
 
 def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, limits,
-                     settings, keep_edits, base, share):
+                     settings, keep_edits, base, share, several_suns):
     """Generator of one sun's bounces 2..max_bounces (bake/bounce_capture.py): yields
     (stage, fraction of the whole bake), returns bounce_capture.FurtherBounces."""
     albedo = rsm.flux_w / np.where(sun.color > 0, sun.strength_w_m2 * sun.color
@@ -306,7 +307,7 @@ def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, li
         scene, view_layer, depsgraph, corners, sun.name, lights.shifted(rsm.origin_m),
         bounce.flux_weighted_albedo(rsm.flux_w, albedo), rsm.texel_size_m, limits,
         settings.resolution, settings.mode, settings.max_bounces, settings.bounce_threshold,
-        settings.shadows, previous)
+        settings.shadows, previous, name_the_sun=several_suns)
     while True:
         try:
             fraction = next(steps)

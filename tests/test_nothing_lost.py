@@ -224,6 +224,8 @@ def test_a_bake_with_further_bounces_changes_nothing_but_the_generated_lights(ba
     report = bake(bpy.context, BOUNCES)
     after = _snapshot(baked)
     assert [d["decided"] for d in report.decisions] == ["simulated", "simulated"]  # two suns
+    assert [line.endswith(f"; sun '{sun}')") for line, sun in
+            zip(report.decision_lines(), ("Sun", "Evening"))] == [True, True]
     assert {ob.indirect_spotlight.bounce for ob in emit.generated_lights(baked)} == {1, 2}
     # No temporary scene, camera, lamp, collection or world is left behind.
     generated = {name for name, *_ in after["generated"]}
