@@ -7,6 +7,19 @@ import pytest
 import indirect_spotlights
 
 
+@pytest.fixture(scope="session", autouse=True)
+def private_temporary_directory(tmp_path_factory):
+    """The bake's temporary folders go to a directory of this run's own, so the tests that
+    check nothing is left behind see only this run's folders, not another run's at the same
+    time on the same machine."""
+    import tempfile
+
+    previous = tempfile.tempdir
+    tempfile.tempdir = str(tmp_path_factory.mktemp("bake_temporary"))
+    yield tempfile.tempdir
+    tempfile.tempdir = previous
+
+
 @pytest.fixture(scope="session")
 def addon():
     # bpy is imported here, not at module level, so the NumPy-core tests run without it.
