@@ -34,7 +34,7 @@ class LightBatch:
     """The lights of one sun.
 
     offset_m : how far off its surface each light sits, metres.
-    reach_m : EEVEE custom cut-off distance, metres.
+    reach_m : EEVEE custom cut-off distance, metres: one for all, or (k,) one per light.
     intensity : bounce intensity multiplier (global x per sun) on the lights' power.
     shadows : (k,) bool, whether each light casts shadows.
     """
@@ -42,7 +42,7 @@ class LightBatch:
     sun: bpy.types.Object
     lights: AggregateLights
     offset_m: float
-    reach_m: float
+    reach_m: float | np.ndarray
     intensity: float = 1.0
     shadows: np.ndarray | None = None
 
@@ -172,12 +172,13 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         if not all(np.all(np.isfinite(v)) for v in values):
             raise ValueError("refusing to emit lights with NaN or infinite values")
         shadows = batch.shadows if batch.shadows is not None else np.ones(lights.count, bool)
+        reach_m = np.broadcast_to(np.asarray(batch.reach_m, dtype=np.float64), (lights.count,))
         for row in np.flatnonzero(flux_power_w > 0.0):
             rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
             light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
                      color[row].tolist(), lights.flux_w[row].tolist(),
-                     int(lights.texel_count[row]), float(lights.area_m2[row]), batch.reach_m,
-                     bool(shadows[row]))
+                     int(lights.texel_count[row]), float(lights.area_m2[row]),
+                     float(reach_m[row]), bool(shadows[row]))
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]))
             rows.append((light, source))

@@ -11,7 +11,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import capture, clustering, emit, ownership
+from . import capture, clustering, emit, ownership, scene_decisions
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -44,6 +44,10 @@ class BakeSettings:
     bounce_intensity: float = 1.0
     light_budget: int = 0
     shadows: str = "ON"
+    drop_outside: bool = False
+    """Drop sun-lit texels that can light nothing inside the level (scene_decisions)."""
+    fixed: tuple[str, ...] = ()
+    """Effects done the thesis's fixed way instead of decided (scene_decisions.FIXED_EFFECTS)."""
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
@@ -59,6 +63,10 @@ class BakeSettings:
             raise BakeError(f"light budget {self.light_budget} must be 0 (none) or more")
         if self.shadows not in SHADOW_MODES:
             raise BakeError(f"unknown shadow mode {self.shadows!r}: use ON, OFF or AUTO")
+        unknown = set(self.fixed) - set(scene_decisions.FIXED_EFFECTS)
+        if unknown:
+            raise BakeError(f"unknown fixed effect {', '.join(sorted(unknown))}: use "
+                            f"{', '.join(scene_decisions.FIXED_EFFECTS)}")
         return self
 
     def as_dict(self) -> dict:
@@ -107,9 +115,11 @@ def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
     return lights.shifted(rsm.origin_m), limits
 
 
-def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
+def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
+                      sun_color=(1.0, 1.0, 1.0), decisions: list | None = None):
     """Generator: yields the fraction done, returns (lights relative to rsm.origin_m, the
     matching limits used (limits_for_level), the texels' local positions (n, 3) m).
+    The colour-test decision (scene_decisions) is appended to `decisions` if given.
 
     Clusters relative to the RSM's own render origin: the positions are then exactly those
     the renderer produced, so a level far from the origin clusters as it would at the origin.
@@ -118,12 +128,22 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
     local_m = rsm.positions_m - rsm.origin_m
     try:
         match_flux = rsm.flux_w
-        if settings.mode == "thesis" and rsm.pixel_index is not None:
+
+        def smoothed():
+            if rsm.pixel_index is None:
+                return rsm.flux_w
             radius = int(min(round(TEXTURE_SMOOTHING_FRACTION * limits.distance_m
                                    / rsm.texel_size_m), rsm.resolution))
-            match_flux = texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
-                                               rsm.image_shape, radius,
-                                               TEXTURE_COLOR_RANGE * limits.color)
+            return texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
+                                         rsm.image_shape, radius,
+                                         TEXTURE_COLOR_RANGE * limits.color)
+        if settings.mode == "thesis" and "colour" in settings.fixed:
+            colour = scene_decisions.fixed_colour_decision(limits, rsm.sun_name)
+        elif settings.mode == "thesis":
+            match_flux, colour = scene_decisions.colour_match_flux(rsm, sun_color, limits,
+                                                                   smoothed)
+        if settings.mode == "thesis" and decisions is not None:
+            decisions.append(colour.as_dict())
         labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
                                                       rsm.surface_area_m2, settings.mode,
                                                       limits)).labels
@@ -183,12 +203,14 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     corners = capture.lit_geometry_corners(view_layer, depsgraph)
     if len(corners) == 0:
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
-    # Every generated light reaches across the whole level: EEVEE must not cut it off early.
+    # At most across the whole level: EEVEE must not cut a light off early (scene_decisions
+    # shortens each light's reach to where its light stops mattering).
     reach_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
     previous = emit.previous_sources(scene) if keep_edits else {}
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
+    decisions: list[dict] = []
     batches = []
     sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                    for sun in suns if sun.is_dark]
@@ -213,13 +235,19 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 rsm.texel_size_m)
             claimed = int(on_source.sum())
             rsm = rsm.without(on_source)
+        if "texels" not in settings.fixed or settings.drop_outside:
+            rsm, culled = scene_decisions.cull_texels(
+                rsm, corners, limits_for_level(settings.limits, rsm.texel_size_m,
+                                               rsm.level_size_m),
+                settings.drop_outside, negligible="texels" not in settings.fixed)
+            decisions += [decision.as_dict() for decision in culled]
         seconds["capture"] += time.perf_counter() - tick
         yield "cluster", base + 0.3 * share
         tick = time.perf_counter()
         budgeted = dataclasses.replace(
             settings, light_budget=max(1, settings.light_budget - len(protected))
             if settings.light_budget else 0)
-        steps = cluster_rsm_steps(rsm, budgeted)
+        steps = cluster_rsm_steps(rsm, budgeted, sun.color, decisions)
         while True:
             try:
                 fraction = next(steps)
@@ -227,6 +255,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 lights, limits, local_m = finished.value
                 break
             yield "cluster", base + (0.3 + 0.6 * fraction) * share
+        light_reach_m = reach_m
+        if "reach" not in settings.fixed and lights.count:
+            lights, light_reach_m, reached = scene_decisions.decide_reach(
+                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, limits,
+                reach_m, rsm.sun_name)
+            decisions += [decision.as_dict() for decision in reached]
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
                 lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
@@ -234,10 +268,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 clearance_m=max(limits.depth_m, rsm.texel_size_m))
         else:
             shadows = np.full(lights.count, settings.shadows == "ON")
+        decisions.append(scene_decisions.shadow_decision(shadows, settings.shadows,
+                                                         rsm.sun_name).as_dict())
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
-            offset_m=rsm.texel_size_m, reach_m=reach_m,
+            offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
@@ -259,4 +295,4 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
         flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
         settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
-        kept_lights=len(protected))
+        kept_lights=len(protected), decisions=decisions)

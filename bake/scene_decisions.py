@@ -1,0 +1,143 @@
+"""The per-scene decisions of one sun's bake (issue #7): colour test, texels, reach, shadows.
+
+Pure NumPy, no bpy. The pipeline calls these around the clustering; each returns what to
+simulate and a Decision for the bake report (decisions.py). The maths lives in
+colour_need.py, texel_culling.py, reach.py and ownership.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import colour_need, reach, texel_culling
+from .clustering import AggregateLights
+from .decisions import Decision
+from .matching import MatchLimits
+from .rsm import ReflectiveShadowMap
+
+FIXED_EFFECTS = ("colour", "reach", "texels")
+"""Effects a bake can be told to do the thesis's fixed way instead of deciding them:
+colour (the fixed colour limit: no grey skip, no texture smoothing), reach (every light
+reaches the level's diagonal, none merged), texels (every lit texel is clustered)."""
+
+
+def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,
+                      smoothed) -> tuple[np.ndarray | None, Decision]:
+    """The flux the colour test compares, or None for the texture-smoothed flux that
+    `smoothed()` returns; and the decision. sun_color : (3,) the sun lamp's colour."""
+    need = colour_need.colour_need(rsm.flux_w, np.asarray(sun_color, dtype=np.float64),
+                                   limits.color)
+    figures = {"greyness": round(need.greyness, 4), "grey_threshold": need.threshold,
+               "color_limit": limits.color, "sun": rsm.sun_name}
+    if not need.needed:
+        return colour_need.grey_match_flux(rsm.flux_w), Decision(
+            "colour test", "skipped",
+            f"the lit albedo is grey: {colour_need.GREY_FLUX_SHARE:.0%} of the flux within "
+            f"{need.greyness:.3f} of neutral, below {need.threshold:.3f} (half the colour "
+            "limit), so no two texels can fail the test", figures)
+    return smoothed(), Decision(
+        "colour test", "texture-smoothed",
+        f"the lit albedo is coloured ({need.greyness:.3f} from neutral, threshold "
+        f"{need.threshold:.3f}); each texel's colour is averaged with similar neighbours so "
+        "a texture does not multiply the lights", figures)
+
+
+def fixed_colour_decision(limits: MatchLimits, sun_name: str) -> Decision:
+    return Decision("colour test", "thesis's fixed limit",
+                    "asked for (--fixed colour): every texel's own colour is compared",
+                    {"color_limit": limits.color, "sun": sun_name})
+
+
+def cull_texels(rsm: ReflectiveShadowMap, corners_m: np.ndarray, limits: MatchLimits,
+                drop_outside: bool, negligible: bool = True
+                ) -> tuple[ReflectiveShadowMap, list[Decision]]:
+    """The map without negligible texels (with `negligible`; their flux moved to kept
+    neighbours) and, with drop_outside, without texels that can light nothing inside the
+    level.
+    corners_m : (c, 3) world bounding-box corners of every rendering object."""
+    decisions = []
+    total = rsm.total_flux_w.sum()
+    share = lambda flux: float(flux.sum() / total) if total > 0 else 0.0  # noqa: E731
+    if drop_outside:
+        outside = texel_culling.lights_nothing_in_level(
+            rsm.positions_m - rsm.origin_m, rsm.normals, corners_m - rsm.origin_m,
+            clearance_m=max(limits.depth_m, 2.0 * rsm.texel_size_m))
+        if outside.all():
+            outside[:] = False  # a level of one flat face: keep it rather than bake nothing
+        decisions.append(Decision(
+            "texels outside", f"dropped {int(outside.sum())} of {rsm.texel_count}",
+            "asked for (drop outside): their light leaves the level, no bounding box lies in "
+            "front of them", {"dropped_texels": int(outside.sum()),
+                              "dropped_flux_share": round(share(rsm.flux_w[outside]), 5),
+                              "sun": rsm.sun_name}))
+        rsm = rsm.without(outside)
+    if not negligible:
+        return rsm, decisions
+    negligible = texel_culling.negligible_texels(rsm.flux_w)
+    moved = share(rsm.flux_w[negligible])
+    if negligible.any() and not negligible.all():
+        flux = texel_culling.compensated_flux(rsm.flux_w, rsm.positions_m - rsm.origin_m,
+                                              negligible, rsm.pixel_index)
+        rsm = dataclasses.replace(rsm, flux_w=flux).without(negligible)
+    else:
+        negligible[:] = False
+    decisions.append(Decision(
+        "texels", f"dropped {int(negligible.sum())} negligible",
+        f"texels below {texel_culling.NEGLIGIBLE_TEXEL_SHARE:.0%} of the mean texel flux are "
+        "not clustered; their flux goes to the nearest kept neighbour",
+        {"dropped_texels": int(negligible.sum()), "moved_flux_share": round(moved, 6),
+         "threshold_share_of_mean": texel_culling.NEGLIGIBLE_TEXEL_SHARE,
+         "sun": rsm.sun_name}))
+    return rsm, decisions
+
+
+def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarray,
+                 flux_w: np.ndarray, area_m2: np.ndarray, limits: MatchLimits,
+                 diagonal_m: float, sun_name: str
+                 ) -> tuple[AggregateLights, np.ndarray, list[Decision]]:
+    """Merge negligible lights, then give each light its reach. Lights and texel arrays in
+    the map's local frame. Returns (lights, custom distance (k,) m, decisions)."""
+    negligible = reach.negligible_lights(lights, limits.distance_m)
+    before = lights.count
+    merged_share = (float(lights.flux_w[negligible].sum() / lights.flux_w.sum())
+                    if lights.flux_w.sum() > 0 else 0.0)
+    lights = reach.merge_lights(lights, negligible, local_m, normals, flux_w, area_m2)
+    merged = before - lights.count
+    decisions = [Decision(
+        "negligible lights", f"merged {merged} of {before}",
+        f"a light with less than {reach.NEGLIGIBLE_SHARE:.0%} of its neighbours' flux within "
+        f"{limits.distance_m:.2f} m joins the nearest light facing its way, flux kept",
+        {"merged_lights": merged, "merged_flux_share": round(merged_share, 5),
+         "sun": sun_name})]
+    found = reach.light_reach(lights, local_m, normals, limits.distance_m, diagonal_m)
+    distance = found.distance_m
+    if found.fraction > 0.0:
+        why = (f"each light reaches {reach.FADE_MARGIN:g}x the distance where it falls to "
+               f"{found.fraction:.2%} of the local bounce level; estimated loss "
+               f"{found.loss:.1%} at the lit surfaces")
+    else:
+        why = (f"no fraction of the local level kept the estimated loss under "
+               f"{reach.MAX_LOSS:.0%}: every light reaches the level's diagonal")
+    decisions.append(Decision(
+        "reach", f"median {np.median(distance):.3g} m of {diagonal_m:.3g} m"
+        if len(distance) else "no lights", why,
+        {"fraction_of_local_level": found.fraction, "estimated_loss": round(found.loss, 5),
+         "min_m": float(distance.min()) if len(distance) else 0.0,
+         "median_m": float(np.median(distance)) if len(distance) else 0.0,
+         "max_m": float(distance.max()) if len(distance) else 0.0,
+         "diagonal_m": diagonal_m, "sun": sun_name}))
+    return lights, distance, decisions
+
+
+def shadow_decision(shadows: np.ndarray, mode: str, sun_name: str) -> Decision:
+    """What the shadow setting gave: mode ON, OFF or AUTO; shadows (k,) bool per light."""
+    count, total = int(np.sum(shadows)), len(shadows)
+    why = {"ON": "shadows are set On",
+           "OFF": "shadows are set Off",
+           "AUTO": "Automatic: only lights with lit geometry of other lights in front of them "
+                   "within four distance limits can be shadowed"}[mode]
+    return Decision("shadows", f"{count} of {total} lights", why,
+                    {"shadowed_lights": count, "lights": total, "mode": mode,
+                     "sun": sun_name})
