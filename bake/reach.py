@@ -20,9 +20,10 @@ already there:
   MAX_LOSS of the light at the lit surfaces (spot_irradiance_w_m2, no occlusion counted:
   occlusion would only hide more of the far light that the cut-off drops).
 
-A light whose flux is below NEGLIGIBLE_SHARE of the flux of the lights within one distance
-limit of it changes the light anywhere by about that share at most; its texels join the
-nearest other light facing the same way, which keeps the flux exactly.
+A light whose flux is below NEGLIGIBLE_SHARE of the flux of its neighbours (the lights within
+one distance limit that face within the direction limit) changes the light anywhere by
+about that share at most; its texels join the nearest of those neighbours, which keeps the
+flux exactly and turns that light by at most the same share.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ FADE_MARGIN = 2.0
 (1 - (1/2)^4)^2 keeps 0.88 there, and the light is below f / 4 where EEVEE cuts it off."""
 NEGLIGIBLE_SHARE = 0.01
 """A light is merged when its flux is below this share of the flux of its neighbours
-(the lights within one distance limit)."""
+(the lights within one distance limit facing within the direction limit)."""
 MAX_CELLS = 4096
 """The local level lumps the lights into at most this many cells."""
 
@@ -143,50 +144,63 @@ def light_reach(lights: AggregateLights, receivers_m: np.ndarray, receiver_norma
     return Reach(np.full(lights.count, float(diagonal_m)), level, 0.0, 0.0)
 
 
-def negligible_lights(lights: AggregateLights, distance_limit_m: float,
+def _neighbours(lights: AggregateLights, rows: slice, distance_limit_m: float,
+                direction_limit: float) -> np.ndarray:
+    """(r, k) bool: lights within distance_limit_m of each light in rows whose direction is
+    within the direction limit (1 - d_i . d_j < direction_limit), itself included."""
+    offset = lights.positions_m[rows, None, :] - lights.positions_m[None, :, :]
+    near = np.einsum("ijk,ijk->ij", offset, offset) < distance_limit_m ** 2
+    return near & (1.0 - lights.directions[rows] @ lights.directions.T < direction_limit)
+
+
+def negligible_lights(lights: AggregateLights, distance_limit_m: float, direction_limit: float,
                       share: float = NEGLIGIBLE_SHARE) -> np.ndarray:
     """Mask (k,) bool: lights whose flux (mean channel) is below `share` of the summed flux
-    of the other lights within distance_limit_m. A light with no neighbour is never
-    negligible: it is the only light there."""
+    of their neighbours (lights within distance_limit_m facing within direction_limit),
+    counting only neighbours that are not negligible themselves. A light without such a
+    neighbour is never negligible: it is the only light of its kind there."""
     k = lights.count
-    negligible = np.zeros(k, dtype=bool)
     if k < 2:
-        return negligible
+        return np.zeros(k, dtype=bool)
     flux = _mean_channel(lights.flux_w)
+    rows = slice(0, k)
+    # k is at most a few thousand where this runs on clusters; chunked for per-texel bakes.
     chunk = max(1, 4_000_000 // k)
+    candidate = np.zeros(k, dtype=bool)
     for start in range(0, k, chunk):
         rows = slice(start, start + chunk)
-        offset = lights.positions_m[rows, None, :] - lights.positions_m[None, :, :]
-        near = np.einsum("ijk,ijk->ij", offset, offset) < distance_limit_m ** 2
-        neighbours = near @ flux - flux[rows]  # without the light itself
-        negligible[rows] = (neighbours > 0.0) & (flux[rows] < share * neighbours)
+        neighbours = _neighbours(lights, rows, distance_limit_m, direction_limit) @ flux
+        candidate[rows] = flux[rows] < share * (neighbours - flux[rows])
+    negligible = np.zeros(k, dtype=bool)
+    strong = flux * ~candidate
+    for start in range(0, k, chunk):
+        rows = slice(start, start + chunk)
+        kept_near = _neighbours(lights, rows, distance_limit_m, direction_limit) @ strong
+        negligible[rows] = candidate[rows] & (kept_near > 0.0)
     return negligible
 
 
-def merge_lights(lights: AggregateLights, merge: np.ndarray, positions_m: np.ndarray,
-                 normals: np.ndarray, flux_w: np.ndarray, area_m2: np.ndarray
-                 ) -> AggregateLights:
-    """The lights without those flagged in merge (k,) bool: each of their texels joins the
-    nearest remaining light facing the same way (n . d > 0), or the nearest one if none
-    does. Flux is conserved exactly. Texel arrays as in clustering.cluster(); lights' labels
-    index them."""
+def merge_lights(lights: AggregateLights, merge: np.ndarray, distance_limit_m: float,
+                 direction_limit: float, positions_m: np.ndarray, normals: np.ndarray,
+                 flux_w: np.ndarray, area_m2: np.ndarray) -> AggregateLights:
+    """The lights without those flagged in merge (k,) bool (negligible_lights): each one's
+    texels join its nearest remaining neighbour (within distance_limit_m, facing within
+    direction_limit). Flux is conserved exactly. Texel arrays as in clustering.cluster();
+    the lights' labels index them."""
     merge = np.asarray(merge, dtype=bool)
     if not merge.any() or merge.all():
         return lights
+    target = np.arange(lights.count)
+    for light in np.flatnonzero(merge):
+        row = slice(light, light + 1)
+        near = _neighbours(lights, row, distance_limit_m, direction_limit)[0] & ~merge
+        offset = lights.positions_m - lights.positions_m[light]
+        distance2 = np.where(near, np.einsum("ij,ij->i", offset, offset), np.inf)
+        target[light] = int(np.argmin(distance2))  # negligible_lights ensured one is near
     kept = np.flatnonzero(~merge)
-    labels = lights.labels.copy()
-    moving = np.flatnonzero(merge[labels])
-    kept_positions, kept_directions = lights.positions_m[kept], lights.directions[kept]
-    chunk = max(1, 2_000_000 // len(kept))
-    for start in range(0, len(moving), chunk):
-        rows = moving[start:start + chunk]
-        offset = positions_m[rows, None, :] - kept_positions[None, :, :]
-        distance2 = np.einsum("ijk,ijk->ij", offset, offset)
-        facing = normals[rows] @ kept_directions.T > 0.0
-        labels[rows] = kept[np.argmin(np.where(facing, distance2, distance2 + 1e30), axis=1)]
     remap = np.full(lights.count, -1, dtype=np.int64)
     remap[kept] = np.arange(len(kept))
-    return aggregate(remap[labels], positions_m, normals, flux_w, area_m2)
+    return aggregate(remap[target[lights.labels]], positions_m, normals, flux_w, area_m2)
 
 
 def spot_irradiance_w_m2(receivers_m: np.ndarray, receiver_normals: np.ndarray,

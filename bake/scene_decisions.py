@@ -99,16 +99,17 @@ def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarr
                  ) -> tuple[AggregateLights, np.ndarray, list[Decision]]:
     """Merge negligible lights, then give each light its reach. Lights and texel arrays in
     the map's local frame. Returns (lights, custom distance (k,) m, decisions)."""
-    negligible = reach.negligible_lights(lights, limits.distance_m)
+    negligible = reach.negligible_lights(lights, limits.distance_m, limits.direction)
     before = lights.count
     merged_share = (float(lights.flux_w[negligible].sum() / lights.flux_w.sum())
                     if lights.flux_w.sum() > 0 else 0.0)
-    lights = reach.merge_lights(lights, negligible, local_m, normals, flux_w, area_m2)
+    lights = reach.merge_lights(lights, negligible, limits.distance_m, limits.direction,
+                                local_m, normals, flux_w, area_m2)
     merged = before - lights.count
     decisions = [Decision(
         "negligible lights", f"merged {merged} of {before}",
-        f"a light with less than {reach.NEGLIGIBLE_SHARE:.0%} of its neighbours' flux within "
-        f"{limits.distance_m:.2f} m joins the nearest light facing its way, flux kept",
+        f"a light with less than {reach.NEGLIGIBLE_SHARE:.0%} of the flux of its neighbours "
+        f"(within {limits.distance_m:.2f} m, facing its way) joins the nearest, flux kept",
         {"merged_lights": merged, "merged_flux_share": round(merged_share, 5),
          "sun": sun_name})]
     found = reach.light_reach(lights, local_m, normals, limits.distance_m, diagonal_m)

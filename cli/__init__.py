@@ -48,6 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
                       help="most generated lights, 0 for no limit (default: the scene's)")
     bake.add_argument("--shadows", choices=("on", "off", "auto"), default=None,
                       help="shadows of the generated lights (default: the scene's setting)")
+    bake.add_argument("--drop-outside", action="store_true", default=None,
+                      help="leave out sun-lit surfaces that can light nothing inside the level")
+    bake.add_argument("--fixed", default="",
+                      help="comma-separated effects done the thesis's fixed way instead of "
+                           "decided per scene: colour, reach, texels")
     bake.add_argument("--rebake-all", action="store_true",
                       help="discard hand edits to generated lights and bring back deleted ones")
     bake.add_argument("--quiet", action="store_true", help="print errors only")
@@ -157,6 +162,8 @@ def _bake_command(args, open_file: bool) -> int:
             else args.intensity,
             light_budget=stored.light_budget if args.budget is None else args.budget,
             shadows=stored.shadows if args.shadows is None else args.shadows.upper(),
+            drop_outside=stored.drop_outside if args.drop_outside is None else True,
+            fixed=tuple(name for name in args.fixed.split(",") if name),
         ).validated()
     except (ValueError, BakeError) as error:
         raise _CommandError(str(error), EXIT_USAGE) from error

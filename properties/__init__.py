@@ -117,6 +117,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                ("AUTO", "Automatic", "Shadows only for lights with lit geometry in front "
                                      "of them that could block their light")],
         default="ON")
+    drop_outside: BoolProperty(
+        name="Drop Outside", default=False,
+        description="Leave out sun-lit surfaces that can light nothing inside the level "
+                    "(a roof's top under an open sky): fewer lights, their light is lost")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="Collection that holds the generated lights")
@@ -170,7 +174,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
             limits=MatchLimits(distance_m=self.distance_m, direction=self.direction,
                                color=self.color, depth_m=self.depth_m),
             bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
-            shadows=self.shadows)
+            shadows=self.shadows, drop_outside=self.drop_outside)
 
     def store_report(self, report: BakeReport) -> None:
         self.last_lights = report.lights

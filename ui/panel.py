@@ -62,6 +62,7 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
         controls.prop(settings, "bounce_intensity")
         controls.prop(settings, "light_budget")
         controls.prop(settings, "shadows")
+        controls.prop(settings, "drop_outside")
 
         layout.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
         row = layout.row(align=True)
