@@ -259,7 +259,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         if "reach" not in settings.fixed and lights.count:
             lights, light_reach_m, reached = scene_decisions.decide_reach(
                 lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, limits,
-                reach_m, rsm.sun_name)
+                reach_m, rsm.sun_name, merge=settings.mode == "thesis")
             decisions += [decision.as_dict() for decision in reached]
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(

@@ -95,10 +95,24 @@ def cull_texels(rsm: ReflectiveShadowMap, corners_m: np.ndarray, limits: MatchLi
 
 def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarray,
                  flux_w: np.ndarray, area_m2: np.ndarray, limits: MatchLimits,
-                 diagonal_m: float, sun_name: str
+                 diagonal_m: float, sun_name: str, merge: bool = True
                  ) -> tuple[AggregateLights, np.ndarray, list[Decision]]:
-    """Merge negligible lights, then give each light its reach. Lights and texel arrays in
-    the map's local frame. Returns (lights, custom distance (k,) m, decisions)."""
+    """Merge negligible lights (with `merge`; not for the one-light-per-texel reference),
+    then give each light its reach. Lights and texel arrays in the map's local frame.
+    Returns (lights, custom distance (k,) m, decisions)."""
+    decisions = []
+    if merge:
+        lights, merged = _merge_negligible(lights, local_m, normals, flux_w, area_m2, limits,
+                                           sun_name)
+        decisions.append(merged)
+    found = reach.light_reach(lights, local_m, normals, limits.distance_m, diagonal_m)
+    decisions.append(_distance_decision(found, diagonal_m, sun_name))
+    return lights, found.distance_m, decisions
+
+
+def _merge_negligible(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarray,
+                      flux_w: np.ndarray, area_m2: np.ndarray, limits: MatchLimits,
+                      sun_name: str) -> tuple[AggregateLights, Decision]:
     negligible = reach.negligible_lights(lights, limits.distance_m, limits.direction)
     before = lights.count
     merged_share = (float(lights.flux_w[negligible].sum() / lights.flux_w.sum())
@@ -106,13 +120,16 @@ def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarr
     lights = reach.merge_lights(lights, negligible, limits.distance_m, limits.direction,
                                 local_m, normals, flux_w, area_m2)
     merged = before - lights.count
-    decisions = [Decision(
+    decision = Decision(
         "negligible lights", f"merged {merged} of {before}",
         f"a light with less than {reach.NEGLIGIBLE_SHARE:.0%} of the flux of its neighbours "
         f"(within {limits.distance_m:.2f} m, facing its way) joins the nearest, flux kept",
         {"merged_lights": merged, "merged_flux_share": round(merged_share, 5),
-         "sun": sun_name})]
-    found = reach.light_reach(lights, local_m, normals, limits.distance_m, diagonal_m)
+         "sun": sun_name})
+    return lights, decision
+
+
+def _distance_decision(found: reach.Reach, diagonal_m: float, sun_name: str) -> Decision:
     distance = found.distance_m
     if found.fraction > 0.0:
         why = (f"each light reaches {reach.FADE_MARGIN:g}x the distance where it falls to "
@@ -121,15 +138,14 @@ def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarr
     else:
         why = (f"no fraction of the local level kept the estimated loss under "
                f"{reach.MAX_LOSS:.0%}: every light reaches the level's diagonal")
-    decisions.append(Decision(
+    return Decision(
         "reach", f"median {np.median(distance):.3g} m of {diagonal_m:.3g} m"
         if len(distance) else "no lights", why,
         {"fraction_of_local_level": found.fraction, "estimated_loss": round(found.loss, 5),
          "min_m": float(distance.min()) if len(distance) else 0.0,
          "median_m": float(np.median(distance)) if len(distance) else 0.0,
          "max_m": float(distance.max()) if len(distance) else 0.0,
-         "diagonal_m": diagonal_m, "sun": sun_name}))
-    return lights, distance, decisions
+         "diagonal_m": diagonal_m, "sun": sun_name})
 
 
 def shadow_decision(shadows: np.ndarray, mode: str, sun_name: str) -> Decision:

@@ -148,7 +148,9 @@ def test_automatic_shadows_are_reported(empty_scene):
     assert 0 < lit < report.lights
 
 
-def test_per_texel_mode_has_no_colour_decision(empty_scene):
+def test_the_per_texel_reference_keeps_one_light_per_texel(empty_scene):
     _room(empty_scene)
-    report = bake(bpy.context, BakeSettings(resolution=16, mode="texel"))
-    assert not any(d["effect"] == "colour test" for d in report.decisions)
+    report = bake(bpy.context, BakeSettings(resolution=32, mode="texel"))
+    effects = {d["effect"] for d in report.decisions}
+    assert "colour test" not in effects and "negligible lights" not in effects
+    assert report.lights == report.texels and "reach" in effects

@@ -1,0 +1,180 @@
+"""What each per-scene decision of the bake (issue #7) gives and costs, per scene.
+
+For each scene (the suite's Cornell box, interior, outdoor, samurai monastery, and an 8 m
+noise-textured floor with a wall) one Cycles one-bounce ground truth, then bakes that differ
+in one decision each, every one rendered with Cycles (and EEVEE where asked):
+  decided     every decision made per scene (the default bake)
+  fixed       all three done the thesis's fixed way (--fixed colour,reach,texels)
+  colour      the colour test at the thesis's fixed limit, the rest decided
+  texels      every texel clustered, the rest decided
+  reach       every light reaching the level's diagonal, none merged, the rest decided
+  shadows     the default bake with Shadows Automatic instead of On
+Prints one line per bake: lights, bake seconds, error (4x4-block relative L1 against the
+truth), energy ratio, render seconds per engine, and the decisions' figures.
+
+Run: .venv/bin/python benchmarks/decisions.py [--scenes cornell,interior,outdoor,samurai,textured]
+       [--resolution 128] [--size 64] [--samples 64] [--eevee cornell,interior]
+       [--json out/decisions.json]
+EEVEE renders through software GL on a CPU-only machine: slow, so only for the scenes named.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import replace
+
+import bpy
+
+import indirect_spotlights
+from indirect_spotlights.bake import evaluate as ev
+from indirect_spotlights.bake.pipeline import BakeSettings
+from indirect_spotlights.demo import scenes
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from accuracy_sweep import build  # noqa: E402
+
+ALL_FIXED = ("colour", "reach", "texels")
+VARIANTS = {
+    "decided": {},
+    "fixed": {"fixed": ALL_FIXED},
+    "colour": {"fixed": ("colour",)},
+    "texels": {"fixed": ("texels",)},
+    "reach": {"fixed": ("reach",)},
+    "shadows": {"shadows": "AUTO"},
+}
+EEVEE_VARIANTS = ("decided", "fixed", "reach", "shadows")
+
+
+def build_textured() -> bpy.types.Scene:
+    """An 8 m floor of noise-textured albedo, a grey back wall, a sun and a camera."""
+    scene = scenes._reset((4, 3))
+    floor_material = scenes.diffuse_material("Noise floor", (0.6, 0.5, 0.4))
+    tree = floor_material.node_tree
+    noise = tree.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 20.0
+    tree.links.new(noise.outputs["Color"], tree.nodes["Diffuse BSDF"].inputs["Color"])
+    scenes.box(scene, "Floor", (-4.0, -4.0, -0.1), (4.0, 4.0, 0.0), floor_material)
+    scenes.box(scene, "Wall", (-4.0, 4.0, 0.0), (4.0, 4.2, 3.0),
+               scenes.diffuse_material("Wall", (0.7, 0.7, 0.7)))
+    scenes._sun(scene, (0.3, 0.6, -0.75), 3.0)
+    scenes._camera(scene, (0.0, -6.0, 3.0), (0.0, 2.0, 1.0), 60.0)
+    return scene
+
+
+def _figures(decisions: list[dict]) -> str:
+    parts = []
+    for decision in decisions:
+        figures = decision["figures"]
+        effect = decision["effect"]
+        if effect == "colour test":
+            parts.append(f"colour {decision['decided']} (greyness {figures['greyness']:.3f})"
+                         if "greyness" in figures else f"colour {decision['decided']}")
+        elif effect == "reach":
+            parts.append(f"reach f={figures['fraction_of_local_level']:g} median "
+                         f"{figures['median_m']:.3g}/{figures['diagonal_m']:.3g} m, est. loss "
+                         f"{figures['estimated_loss']:.2%}")
+        elif effect == "negligible lights":
+            parts.append(f"merged {figures['merged_lights']} lights "
+                         f"({figures['merged_flux_share']:.2%} of flux)")
+        elif effect == "texels":
+            parts.append(f"dropped {figures['dropped_texels']} texels")
+        elif effect == "shadows":
+            parts.append(f"shadows {figures['shadowed_lights']}/{figures['lights']}")
+    return "; ".join(parts)
+
+
+def run_scene(name: str, args, rows: list[dict]) -> None:
+    if name == "textured":
+        build_textured()
+    else:
+        build(name)
+    scene, layer = bpy.context.scene, bpy.context.view_layer
+    settings = ev.EvaluateSettings(image_px=args.size, truth_samples=args.samples,
+                                   light_samples=args.samples, eevee_samples=args.eevee_samples,
+                                   eevee_max_lights=args.eevee_max_lights, light_noise=False,
+                                   texel_resolution=0)
+    suns = [ob.name for ob in scene.objects if ob.type == "LIGHT" and ob.data.type == "SUN"]
+    eevee = name in args.eevee
+    directory = tempfile.mkdtemp(prefix="indirect_spotlights_decisions_")
+    try:
+        with ev.evaluation_scene(scene) as temp:
+            tick = time.perf_counter()
+            truth = ev.render_truth(temp, layer.name, suns, settings, directory)
+            print(f"{name}: truth {time.perf_counter() - tick:.1f} s, noise "
+                  f"{truth.noise.block_relative_l1:.1%}", flush=True)
+            if eevee:  # compile this scene's EEVEE shaders before timing EEVEE
+                ev.render_lights(temp, layer.name, "EEVEE", truth, settings, directory)
+            for variant in args.variants:
+                bake = replace(BakeSettings(resolution=args.resolution), **VARIANTS[variant])
+                result = ev.bake_and_render(temp, layer.name, bake, truth, settings, directory,
+                                            eevee=eevee and variant in EEVEE_VARIANTS)
+                row = _row(name, variant, result, truth)
+                rows.append(row)
+                print(_line(row), flush=True)
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)
+
+
+def _row(scene: str, variant: str, result: ev.BakeEvaluation, truth: ev.Truth) -> dict:
+    report = result.report
+    row = {"scene": scene, "variant": variant, "lights": report.lights,
+           "texels": report.texels, "bake_s": report.seconds["total"],
+           "cluster_s": report.seconds["cluster"],
+           "truth_noise": truth.noise.block_relative_l1,
+           "cycles_error": result.cycles.error.block_relative_l1,
+           "cycles_energy": result.cycles.error.energy_ratio,
+           "cycles_render_s": result.cycles.seconds, "decisions": report.decisions}
+    if result.eevee is not None and result.eevee.error is not None:
+        row.update(eevee_error=result.eevee.error.block_relative_l1,
+                   eevee_energy=result.eevee.error.energy_ratio,
+                   eevee_render_s=result.eevee.seconds)
+    return row
+
+
+def _line(row: dict) -> str:
+    eevee = (f", EEVEE {row['eevee_error']:.1%} / {row['eevee_energy']:.3f} in "
+             f"{row['eevee_render_s']:.1f} s" if "eevee_error" in row else "")
+    return (f"  {row['scene']:9s} {row['variant']:8s} {row['lights']:5d} lights "
+            f"{row['texels']:6d} texels, bake {row['bake_s']:.2f} s (cluster "
+            f"{row['cluster_s']:.2f}); Cycles {row['cycles_error']:.1%} / "
+            f"{row['cycles_energy']:.3f} in {row['cycles_render_s']:.1f} s{eevee}; "
+            f"{_figures(row['decisions'])}")
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenes", default="cornell,interior,outdoor,samurai,textured")
+    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument("--resolution", type=int, default=128)
+    parser.add_argument("--size", type=int, default=64)
+    parser.add_argument("--samples", type=int, default=64)
+    parser.add_argument("--eevee", default="cornell,interior",
+                        help="scenes whose bakes EEVEE renders too ('' for none)")
+    parser.add_argument("--eevee-samples", type=int, default=8)
+    parser.add_argument("--eevee-max-lights", type=int, default=500)
+    parser.add_argument("--json", default="")
+    args = parser.parse_args(argv)
+    args.variants = [v for v in args.variants.split(",") if v]
+    args.eevee = {s for s in args.eevee.split(",") if s}
+    unknown = set(args.variants) - set(VARIANTS)
+    if unknown:
+        parser.error(f"unknown variants {sorted(unknown)}")
+    indirect_spotlights.register()
+    rows: list[dict] = []
+    for name in [s for s in args.scenes.split(",") if s]:
+        run_scene(name, args, rows)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as stream:
+            json.dump(rows, stream, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
