@@ -43,7 +43,7 @@ class BakeSettings:
     limits: MatchLimits = field(default_factory=MatchLimits)
     bounce_intensity: float = 1.0
     light_budget: int = 0
-    shadows: str = "ON"
+    shadows: str = "AUTO"
     drop_outside: bool = False
     """Drop sun-lit texels that can light nothing inside the level (scene_decisions)."""
     fixed: tuple[str, ...] = ()
@@ -258,8 +258,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         light_reach_m = reach_m
         if "reach" not in settings.fixed and lights.count:
             lights, light_reach_m, reached = scene_decisions.decide_reach(
-                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, limits,
-                reach_m, rsm.sun_name, merge=settings.mode == "thesis")
+                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+                corners - rsm.origin_m, limits, reach_m, rsm.sun_name,
+                merge=settings.mode == "thesis")
             decisions += [decision.as_dict() for decision in reached]
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(

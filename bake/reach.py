@@ -4,21 +4,23 @@ EEVEE lights every point within a light's influence distance (the custom distanc
 sets) and nothing beyond, fading the light as (1 - (d/R)^4)^2 towards R (blender-facts.md).
 One distance for every light (the level's diagonal) makes EEVEE shade every pixel with
 every light. Here each light reaches as far as its light matters against the bounce light
-already there:
+already there, judged at *receivers*: the lit texels and points on every rendering object's
+bounding box (its corners, edge midpoints and face centres, which stand for the surfaces in
+shade that the RSM does not see):
 
-* the *local light level* at a light is the irradiance there from all the bake's lights,
-  each treated as a Lambertian point source, E = sum Phi_j / (pi (d^2 + h^2)), with the
-  lights lumped into cubic cells of edge 2h (softening h, at least the matching distance
-  limit) so the cost is lights x cells;
-* a light of flux Phi gives Phi / (pi d^2) on its axis at distance d, which falls to a
-  fraction f of the local level at d_f = sqrt(Phi / (pi f E));
-* the custom distance is FADE_MARGIN x d_f, so EEVEE's fade keeps 88% of the light where
-  it has fallen to f of the level, bounded to [the light's own radius + the distance
-  limit, the level's diagonal];
-* many lights each below f of the level still add up (on an open ground their number
-  grows with distance), so f is the largest of REACH_FRACTIONS whose cut-off loses at most
-  MAX_LOSS of the light at the lit surfaces (spot_irradiance_w_m2, no occlusion counted:
-  occlusion would only hide more of the far light that the cut-off drops).
+* the local light level at a receiver is the irradiance there from all the bake's lights
+  (spot_irradiance_w_m2, no occlusion);
+* a light must reach every receiver where it gives at least a fraction f of that level
+  (receivers darker than DARK_RECEIVER of the median box point count as that bright; each light
+  counts as a disk of its cluster's radius, so a receiver next to it stays finite);
+  its custom distance is FADE_MARGIN x the farthest such receiver, so EEVEE's fade keeps
+  97.5% of its light there, bounded to [the light's own radius + the distance limit, the
+  level's diagonal];
+* many lights each below f of the level still add up (on an open ground their number grows
+  with distance), so f is the largest of REACH_FRACTIONS whose cut-offs take at most
+  MAX_LOSS of the bounce light at the lit texels, and at most that at the box points.
+In a closed room every light gives a real share of the light on the far walls, so the
+lights reach across it; on open ground a far light is one of many and stops earlier.
 
 A light whose flux is below NEGLIGIBLE_SHARE of the flux of its neighbours (the lights within
 one distance limit that face within the direction limit) changes the light anywhere by
@@ -35,113 +37,147 @@ import numpy as np
 from .clustering import AggregateLights, aggregate
 
 REACH_FRACTIONS = (0.01, 0.003, 0.001, 0.0003, 0.0001)
-"""Candidate fractions of the local light level at which a light's reach ends, tried in
-order (the first is the shortest reach)."""
+"""Candidate fractions of the local light level below which a light need not reach a
+receiver, tried in order (the first gives the shortest reach)."""
 MAX_LOSS = 0.01
-"""Most estimated share of the bounce light at the lit surfaces that the cut-offs may lose."""
+"""Most share of the bounce light that the cut-offs may take from the lit texels, and from
+the box points."""
 LOSS_RECEIVERS = 1024
-"""Lit texels (evenly spaced in map order) the loss is estimated at."""
-FADE_MARGIN = 2.0
-"""Custom distance / the distance where the light falls to f of the level: EEVEE's fade
-(1 - (1/2)^4)^2 keeps 0.88 there, and the light is below f / 4 where EEVEE cuts it off."""
+"""Lit texels (evenly spaced in map order) used as receivers, besides the box points."""
+DARK_RECEIVER = 0.01
+"""A receiver darker than this share of the median box point's bounce light asks no light
+to reach it for more than f of that floor: its bounce light is too faint to see. (The box
+points stand for the surfaces in shade, where the bounce is what one sees; the lit texels
+next to the lights would set too high a bar, and the ground under ground lights too low.)"""
+SOFT_LIMIT_FRACTION = 0.1
+"""Each light counts as a disk of its cluster's radius, at least this share of the
+distance limit (a one-texel cluster has radius 0)."""
+FADE_MARGIN = 3.0
+"""Custom distance / the distance of the farthest receiver the light must reach: EEVEE's
+fade (1 - (1/3)^4)^2 keeps 0.975 of the light there (with 2, 0.88 cost a few % of the
+light in open scenes)."""
 NEGLIGIBLE_SHARE = 0.01
 """A light is merged when its flux is below this share of the flux of its neighbours
 (the lights within one distance limit facing within the direction limit)."""
-MAX_CELLS = 4096
-"""The local level lumps the lights into at most this many cells."""
 
 
 def _mean_channel(flux_w: np.ndarray) -> np.ndarray:
     return np.asarray(flux_w, dtype=np.float64).mean(axis=1)
 
 
-def local_light_level_w_m2(positions_m: np.ndarray, flux_w: np.ndarray,
-                           cell_m: float) -> np.ndarray:
-    """Irradiance (k,) W/m² (mean channel) at each light from every light, lumped in cells.
-
-    positions_m : (k, 3) metres; flux_w : (k, 3) W per channel; cell_m : cell edge, metres
-    (grown until at most MAX_CELLS cells hold lights). Each cell is a point source of its
-    lights' flux at their flux-weighted centre, softened by half a cell.
-    """
-    positions_m = np.asarray(positions_m, dtype=np.float64)
-    flux = _mean_channel(flux_w)
-    k = len(positions_m)
-    if k == 0:
-        return np.zeros(0)
-    origin = positions_m.min(axis=0)
-    while True:
-        cells = np.floor((positions_m - origin) / cell_m).astype(np.int64)
-        _, cell_of = np.unique(cells, axis=0, return_inverse=True)
-        cell_of = cell_of.ravel()
-        count = int(cell_of.max()) + 1
-        if count <= MAX_CELLS:
-            break
-        cell_m *= 2.0
-    cell_flux = np.bincount(cell_of, weights=flux, minlength=count)
-    weight = np.where(cell_flux > 0.0, cell_flux, 1.0)
-    centres = np.stack([np.bincount(cell_of, weights=flux * positions_m[:, axis],
-                                    minlength=count) / weight for axis in range(3)], axis=1)
-    soft2 = (0.5 * cell_m) ** 2
-    level = np.empty(k)
-    chunk = max(1, 4_000_000 // count)
-    for start in range(0, k, chunk):
-        offset = positions_m[start:start + chunk, None, :] - centres[None, :, :]
-        distance2 = np.einsum("ijk,ijk->ij", offset, offset)
-        level[start:start + chunk] = (cell_flux / (np.pi * (distance2 + soft2))).sum(axis=1)
-    return level
+def box_receivers(corners_m: np.ndarray, inset: float = 0.01) -> np.ndarray:
+    """Points (26 b, 3) on b bounding boxes given as their corners (8 b, 3) in groups of 8:
+    corners, edge midpoints and face centres, moved `inset` of the way to the box's centre
+    so that a box's own face does not hide them from its lights."""
+    boxes = np.asarray(corners_m, dtype=np.float64).reshape(-1, 8, 3)
+    low, high = boxes.min(axis=1), boxes.max(axis=1)
+    steps = np.array([(a, b, c) for a in (0, 0.5, 1) for b in (0, 0.5, 1) for c in (0, 0.5, 1)
+                      if (a, b, c) != (0.5, 0.5, 0.5)])  # (26, 3) in the unit box
+    steps = inset * 0.5 + (1.0 - inset) * steps
+    return (low[:, None, :] + steps[None, :, :] * (high - low)[:, None, :]).reshape(-1, 3)
 
 
 @dataclass(frozen=True)
 class Reach:
-    """distance_m : (k,) EEVEE custom distance of each light, metres. level_w_m2 : (k,) the
-    local light level at each light. fraction : the fraction of the level used (0: every
-    light reaches the diagonal, no fraction met MAX_LOSS). loss : estimated share of the
-    light at the lit surfaces that the cut-offs lose."""
+    """distance_m : (k,) EEVEE custom distance of each light, metres. fraction : the fraction
+    of the local level used (0: no fraction met MAX_LOSS, every light reaches the diagonal).
+    loss : the larger share of the bounce light that the cut-offs take from the lit texels
+        or from the box points (no occlusion counted).
+    receivers : how many receivers judged it."""
 
     distance_m: np.ndarray
-    level_w_m2: np.ndarray
     fraction: float
     loss: float
+    receivers: int
 
 
-def reach_at_fraction(lights: AggregateLights, level_w_m2: np.ndarray, fraction: float,
-                      distance_limit_m: float, diagonal_m: float) -> np.ndarray:
-    """Custom distance (k,) metres of each light for one fraction of the local level."""
-    flux = _mean_channel(lights.flux_w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        falls_m = np.sqrt(flux / (np.pi * fraction * level_w_m2))
-    falls_m = np.where(np.isfinite(falls_m), falls_m, diagonal_m)
-    low = np.minimum(lights.radius_m + distance_limit_m, diagonal_m)
-    return np.clip(FADE_MARGIN * falls_m, low, diagonal_m)
+def _contributions(points_m: np.ndarray, normals: np.ndarray | None, lights: AggregateLights,
+                   columns: slice, soft_m: np.ndarray | float = 0.0
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(irradiance (m, c) W/m², distance (m, c) m) of the lights in `columns` at the points;
+    normals None: omnidirectional receivers (no cosine). soft_m (k,) or scalar: each light
+    as a disk of that radius, E = I / (d^2 + soft^2) (the near field of a Lambertian disk,
+    blender-facts.md), so a receiver next to a light does not outweigh the rest."""
+    positions = lights.positions_m[columns]
+    offset = points_m[:, None, :] - positions[None, :, :]  # light -> point
+    distance = np.sqrt(np.maximum(np.einsum("ijk,ijk->ij", offset, offset), 1e-12))
+    c = np.clip(np.einsum("ijk,jk->ij", offset, lights.directions[columns]) / distance, 0, 1)
+    soft2 = np.broadcast_to(np.asarray(soft_m, dtype=np.float64), (lights.count,))[columns] ** 2
+    irradiance = (_mean_channel(lights.flux_w[columns]) / np.pi * (3 * c * c - 2 * c ** 3)
+                  / (distance * distance + soft2))
+    if normals is not None:
+        irradiance *= np.clip(-np.einsum("ijk,ik->ij", offset, normals) / distance, 0, 1)
+    return irradiance, distance
 
 
-def light_reach(lights: AggregateLights, receivers_m: np.ndarray, receiver_normals: np.ndarray,
-                distance_limit_m: float, diagonal_m: float) -> Reach:
+def _fade(distance: np.ndarray, cutoff_m: np.ndarray) -> np.ndarray:
+    return np.clip(1.0 - (distance / cutoff_m) ** 4, 0.0, 1.0) ** 2
+
+
+def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np.ndarray,
+                box_points_m: np.ndarray, distance_limit_m: float, diagonal_m: float) -> Reach:
     """Custom distance of each light (see the module docstring).
 
-    receivers_m, receiver_normals : (m, 3) lit texels (positions in the lights' frame,
-        unit normals) where the loss is estimated; at most LOSS_RECEIVERS of them are used.
-    distance_limit_m : the matching distance limit used (the cluster scale; lower bound and
-        the cells of the local level). diagonal_m : the level's bounding-box diagonal (upper
-        bound, the distance every light had before).
+    texels_m, texel_normals : (n, 3) lit texels in the lights' frame (at most
+        LOSS_RECEIVERS of them are used, just off their surface).
+    box_points_m : (b, 3) omnidirectional receivers in the lights' frame (box_receivers).
+    distance_limit_m : the matching distance limit (the cluster scale, for the lower bound).
+    diagonal_m : the level's bounding-box diagonal (the upper bound, every light's distance
+        before).
     """
-    level = local_light_level_w_m2(lights.positions_m, lights.flux_w,
-                                   max(distance_limit_m, 1e-9))
-    step = max(1, len(receivers_m) // LOSS_RECEIVERS)
-    # Just off the surface: a receiver exactly on a light's plane would see none of it.
-    points = receivers_m[::step] + receiver_normals[::step] * (0.01 * distance_limit_m)
-    normals = receiver_normals[::step]
-    full = spot_irradiance_w_m2(points, normals, lights, np.full(lights.count, diagonal_m))
-    total = float(full.sum())
-    for fraction in REACH_FRACTIONS:
-        distance = reach_at_fraction(lights, level, fraction, distance_limit_m, diagonal_m)
-        if total <= 0.0:
-            return Reach(distance, level, fraction, 0.0)
-        cut = spot_irradiance_w_m2(points, normals, lights, distance)
-        loss = float(np.abs(full - cut).sum() / total)
-        if loss <= MAX_LOSS:
-            return Reach(distance, level, fraction, loss)
-    return Reach(np.full(lights.count, float(diagonal_m)), level, 0.0, 0.0)
+    k = lights.count
+    step = max(1, len(texels_m) // LOSS_RECEIVERS)
+    groups = [(texels_m[::step] + texel_normals[::step] * (0.01 * distance_limit_m),
+               texel_normals[::step]), (np.asarray(box_points_m, dtype=np.float64), None)]
+    groups = [(points, normals) for points, normals in groups if len(points)]
+    receivers = sum(len(points) for points, _ in groups)
+    diagonal = np.full(k, float(diagonal_m))
+    if k == 0 or receivers == 0:
+        return Reach(diagonal, 0.0, 0.0, receivers)
+    chunk = max(1, 2_000_000 // receivers)
+    columns = [slice(start, start + chunk) for start in range(0, k, chunk)]
+    soft_m = np.maximum(lights.radius_m, SOFT_LIMIT_FRACTION * distance_limit_m)
+
+    def contributions():
+        for column in columns:
+            parts = [_contributions(points, normals, lights, column, soft_m)
+                     for points, normals in groups]
+            yield column, np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+
+    level = np.zeros(receivers)  # irradiance from every light, reaching the diagonal
+    for _, irradiance, distance in contributions():
+        level += (irradiance * _fade(distance, diagonal_m)).sum(axis=1)
+    total = float(level.sum())
+    if total <= 0.0:
+        return Reach(diagonal, 0.0, 0.0, receivers)
+    fractions = np.array(REACH_FRACTIONS)
+    farthest = np.zeros((len(fractions), k))
+    boxes = level[receivers - len(box_points_m):] if len(box_points_m) else level
+    floor = np.maximum(level, DARK_RECEIVER * float(np.median(boxes)))[:, None]
+    for column, irradiance, distance in contributions():
+        for row, fraction in enumerate(fractions):
+            needed = irradiance >= fraction * floor
+            farthest[row, column] = np.where(needed, distance, 0.0).max(axis=0)
+    low = np.minimum(lights.radius_m + distance_limit_m, diagonal_m)
+    cutoffs = np.clip(FADE_MARGIN * farthest, low, diagonal_m)
+    cut = np.zeros((len(fractions), receivers))
+    for column, irradiance, distance in contributions():
+        for row in range(len(fractions)):
+            cut[row] += (irradiance * _fade(distance, cutoffs[row, column])).sum(axis=1)
+    # Per group (lit texels, box points): the sunlit texels next to the lights would
+    # otherwise outweigh the surfaces in shade, where the bounce is all the light there is.
+    losses = np.zeros(len(fractions))
+    start = 0
+    for points, _ in groups:
+        part = slice(start, start + len(points))
+        start += len(points)
+        # Faint receivers (below the floor) count as that bright: their bounce is not seen.
+        losses = np.maximum(losses, np.abs(level[None, part] - cut[:, part]).sum(axis=1)
+                            / floor[part, 0].sum())
+    for row, fraction in enumerate(fractions):
+        if losses[row] <= MAX_LOSS:
+            return Reach(cutoffs[row], float(fraction), float(losses[row]), receivers)
+    return Reach(diagonal, 0.0, 0.0, receivers)
 
 
 def _neighbours(lights: AggregateLights, rows: slice, distance_limit_m: float,
@@ -203,27 +239,15 @@ def merge_lights(lights: AggregateLights, merge: np.ndarray, distance_limit_m: f
     return aggregate(remap[target[lights.labels]], positions_m, normals, flux_w, area_m2)
 
 
-def spot_irradiance_w_m2(receivers_m: np.ndarray, receiver_normals: np.ndarray,
+def spot_irradiance_w_m2(receivers_m: np.ndarray, receiver_normals: np.ndarray | None,
                          lights: AggregateLights, cutoff_m: np.ndarray | None = None
                          ) -> np.ndarray:
     """Irradiance (m,) W/m² (mean channel) of the bake's 180-degree spots at receivers, no
     occlusion: I = Phi / pi x (3c^2 - 2c^3) along each light's direction (units.py), times
-    the receiver's cosine, over d^2; with cutoff_m (k,), EEVEE's fade (1 - (d/R)^4)^2 to 0
-    at R. For estimating what a cut-off costs without a render.
-    receivers_m, receiver_normals : (m, 3)."""
-    flux = _mean_channel(lights.flux_w)
-    total = np.zeros(len(receivers_m))
-    chunk = max(1, 2_000_000 // max(lights.count, 1))
-    for start in range(0, len(receivers_m), chunk):
-        rows = slice(start, start + chunk)
-        offset = receivers_m[rows, None, :] - lights.positions_m[None, :, :]  # light -> point
-        distance2 = np.maximum(np.einsum("ijk,ijk->ij", offset, offset), 1e-12)
-        distance = np.sqrt(distance2)
-        c = np.clip(np.einsum("ijk,jk->ij", offset, lights.directions) / distance, 0.0, 1.0)
-        receive = np.clip(-np.einsum("ijk,ik->ij", offset, receiver_normals[rows]) / distance,
-                          0.0, 1.0)
-        irradiance = flux / np.pi * (3 * c * c - 2 * c ** 3) * receive / distance2
-        if cutoff_m is not None:
-            irradiance *= np.clip(1.0 - (distance / cutoff_m) ** 4, 0.0, 1.0) ** 2
-        total[rows] = irradiance.sum(axis=1)
-    return total
+    the receiver's cosine (receiver_normals (m, 3); None: no cosine), over d^2; with
+    cutoff_m (k,), EEVEE's fade (1 - (d/R)^4)^2 to 0 at R. receivers_m : (m, 3)."""
+    irradiance, distance = _contributions(np.asarray(receivers_m, dtype=np.float64),
+                                          receiver_normals, lights, slice(0, lights.count))
+    if cutoff_m is not None:
+        irradiance = irradiance * _fade(distance, np.asarray(cutoff_m, dtype=np.float64))
+    return irradiance.sum(axis=1)

@@ -94,18 +94,20 @@ def cull_texels(rsm: ReflectiveShadowMap, corners_m: np.ndarray, limits: MatchLi
 
 
 def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarray,
-                 flux_w: np.ndarray, area_m2: np.ndarray, limits: MatchLimits,
-                 diagonal_m: float, sun_name: str, merge: bool = True
+                 flux_w: np.ndarray, area_m2: np.ndarray, corners_m: np.ndarray,
+                 limits: MatchLimits, diagonal_m: float, sun_name: str, merge: bool = True
                  ) -> tuple[AggregateLights, np.ndarray, list[Decision]]:
     """Merge negligible lights (with `merge`; not for the one-light-per-texel reference),
-    then give each light its reach. Lights and texel arrays in the map's local frame.
+    then give each light its reach. Lights, texel arrays and corners_m (8 b, 3), the
+    rendering objects' bounding-box corners, in the map's local frame.
     Returns (lights, custom distance (k,) m, decisions)."""
     decisions = []
     if merge:
         lights, merged = _merge_negligible(lights, local_m, normals, flux_w, area_m2, limits,
                                            sun_name)
         decisions.append(merged)
-    found = reach.light_reach(lights, local_m, normals, limits.distance_m, diagonal_m)
+    found = reach.light_reach(lights, local_m, normals, reach.box_receivers(corners_m),
+                              limits.distance_m, diagonal_m)
     decisions.append(_distance_decision(found, diagonal_m, sun_name))
     return lights, found.distance_m, decisions
 
@@ -132,9 +134,9 @@ def _merge_negligible(lights: AggregateLights, local_m: np.ndarray, normals: np.
 def _distance_decision(found: reach.Reach, diagonal_m: float, sun_name: str) -> Decision:
     distance = found.distance_m
     if found.fraction > 0.0:
-        why = (f"each light reaches {reach.FADE_MARGIN:g}x the distance where it falls to "
-               f"{found.fraction:.2%} of the local bounce level; estimated loss "
-               f"{found.loss:.1%} at the lit surfaces")
+        why = (f"each light reaches {reach.FADE_MARGIN:g}x as far as the farthest surface "
+               f"where it gives {found.fraction:.2%} of the bounce light there; estimated "
+               f"loss {found.loss:.1%} of the light on the level's surfaces")
     else:
         why = (f"no fraction of the local level kept the estimated loss under "
                f"{reach.MAX_LOSS:.0%}: every light reaches the level's diagonal")
@@ -142,6 +144,7 @@ def _distance_decision(found: reach.Reach, diagonal_m: float, sun_name: str) -> 
         "reach", f"median {np.median(distance):.3g} m of {diagonal_m:.3g} m"
         if len(distance) else "no lights", why,
         {"fraction_of_local_level": found.fraction, "estimated_loss": round(found.loss, 5),
+         "receivers": found.receivers,
          "min_m": float(distance.min()) if len(distance) else 0.0,
          "median_m": float(np.median(distance)) if len(distance) else 0.0,
          "max_m": float(distance.max()) if len(distance) else 0.0,

@@ -4,17 +4,18 @@ For each scene (the suite's Cornell box, interior, outdoor, samurai monastery, a
 noise-textured floor with a wall) one Cycles one-bounce ground truth, then bakes that differ
 in one decision each, every one rendered with Cycles (and EEVEE where asked):
   decided     every decision made per scene (the default bake)
-  fixed       all three done the thesis's fixed way (--fixed colour,reach,texels)
+  fixed       all done the thesis's fixed way (--fixed colour,reach,texels --shadows on)
   colour      the colour test at the thesis's fixed limit, the rest decided
   texels      every texel clustered, the rest decided
   reach       every light reaching the level's diagonal, none merged, the rest decided
-  shadows     the default bake with Shadows Automatic instead of On
+  shadows-on  the default bake with Shadows On (every light) instead of Automatic
+  no-shadows  the default bake with Shadows Off (the most a shadow decision can save)
 Prints one line per bake: lights, bake seconds, error (4x4-block relative L1 against the
 truth), energy ratio, render seconds per engine, and the decisions' figures.
 
 Run: .venv/bin/python benchmarks/decisions.py [--scenes cornell,interior,outdoor,samurai,textured]
-       [--resolution 128] [--size 64] [--samples 64] [--eevee cornell,interior]
-       [--json out/decisions.json]
+       [--resolution 128] [--size 64] [--samples 64] [--eevee cornell,interior,outdoor]
+       [--repeat 2] [--json out/decisions.json]
 EEVEE renders through software GL on a CPU-only machine: slow, so only for the scenes named.
 """
 
@@ -43,13 +44,14 @@ from accuracy_sweep import build  # noqa: E402
 ALL_FIXED = ("colour", "reach", "texels")
 VARIANTS = {
     "decided": {},
-    "fixed": {"fixed": ALL_FIXED},
+    "fixed": {"fixed": ALL_FIXED, "shadows": "ON"},
     "colour": {"fixed": ("colour",)},
     "texels": {"fixed": ("texels",)},
     "reach": {"fixed": ("reach",)},
-    "shadows": {"shadows": "AUTO"},
+    "shadows-on": {"shadows": "ON"},
+    "no-shadows": {"shadows": "OFF"},
 }
-EEVEE_VARIANTS = ("decided", "fixed", "reach", "shadows")
+EEVEE_VARIANTS = ("decided", "fixed", "reach", "shadows-on", "no-shadows")
 
 
 def build_textured() -> bpy.types.Scene:
@@ -111,13 +113,26 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
                   f"{truth.noise.block_relative_l1:.1%}", flush=True)
             if eevee:  # compile this scene's EEVEE shaders before timing EEVEE
                 ev.render_lights(temp, layer.name, "EEVEE", truth, settings, directory)
+            found: dict[str, dict] = {}
+            # Rounds over all variants: a busy machine slows neighbouring renders alike.
+            for _ in range(args.repeat):
+                for variant in args.variants:
+                    bake = replace(BakeSettings(resolution=args.resolution),
+                                   **VARIANTS[variant])
+                    result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
+                                                directory,
+                                                eevee=eevee and variant in EEVEE_VARIANTS)
+                    row = _row(name, variant, result, truth)
+                    if variant in found:  # the same bake again: keep the fastest times
+                        for key in ("bake_s", "cluster_s", "cycles_render_s",
+                                    "eevee_render_s"):
+                            if key in row:
+                                found[variant][key] = min(found[variant][key], row[key])
+                    else:
+                        found[variant] = row
             for variant in args.variants:
-                bake = replace(BakeSettings(resolution=args.resolution), **VARIANTS[variant])
-                result = ev.bake_and_render(temp, layer.name, bake, truth, settings, directory,
-                                            eevee=eevee and variant in EEVEE_VARIANTS)
-                row = _row(name, variant, result, truth)
-                rows.append(row)
-                print(_line(row), flush=True)
+                rows.append(found[variant])
+                print(_line(found[variant]), flush=True)
     finally:
         shutil.rmtree(directory, ignore_errors=True)
 
@@ -141,7 +156,7 @@ def _row(scene: str, variant: str, result: ev.BakeEvaluation, truth: ev.Truth) -
 def _line(row: dict) -> str:
     eevee = (f", EEVEE {row['eevee_error']:.1%} / {row['eevee_energy']:.3f} in "
              f"{row['eevee_render_s']:.1f} s" if "eevee_error" in row else "")
-    return (f"  {row['scene']:9s} {row['variant']:8s} {row['lights']:5d} lights "
+    return (f"  {row['scene']:9s} {row['variant']:10s} {row['lights']:5d} lights "
             f"{row['texels']:6d} texels, bake {row['bake_s']:.2f} s (cluster "
             f"{row['cluster_s']:.2f}); Cycles {row['cycles_error']:.1%} / "
             f"{row['cycles_energy']:.3f} in {row['cycles_render_s']:.1f} s{eevee}; "
@@ -155,10 +170,12 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--resolution", type=int, default=128)
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--samples", type=int, default=64)
-    parser.add_argument("--eevee", default="cornell,interior",
+    parser.add_argument("--eevee", default="cornell,interior,outdoor",
                         help="scenes whose bakes EEVEE renders too ('' for none)")
     parser.add_argument("--eevee-samples", type=int, default=8)
     parser.add_argument("--eevee-max-lights", type=int, default=500)
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="rounds of every bake and render; the fastest times are kept")
     parser.add_argument("--json", default="")
     args = parser.parse_args(argv)
     args.variants = [v for v in args.variants.split(",") if v]

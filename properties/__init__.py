@@ -116,7 +116,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                ("OFF", "Off", "No generated light casts shadows: fastest, light leaks"),
                ("AUTO", "Automatic", "Shadows only for lights with lit geometry in front "
                                      "of them that could block their light")],
-        default="ON")
+        default="AUTO")
     drop_outside: BoolProperty(
         name="Drop Outside", default=False,
         description="Leave out sun-lit surfaces that can light nothing inside the level "

@@ -87,22 +87,42 @@ def test_a_chain_of_faint_lights_keeps_one_to_merge_into():
     assert reach.negligible_lights(lights, 0.6, 0.1).tolist() == [False, True, False]
 
 
-def test_reach_is_bounded_and_shorter_for_weaker_lights():
+def test_lights_of_two_far_apart_courtyards_do_not_reach_each_other():
+    # Two 10 m courtyards 100 m apart, each with 60 ground lights and a 2 m block.
     rng = np.random.default_rng(3)
-    n = 400
-    positions = np.column_stack([rng.uniform(0, 20, n), rng.uniform(0, 20, n), np.zeros(n)])
-    flux = np.outer(rng.uniform(0.01, 1.0, n), np.ones(3))
-    lights = _lights(positions, flux)
-    # Receivers: walls facing the lights, a metre above the ground.
-    receivers = np.column_stack([rng.uniform(0, 20, 200), rng.uniform(0, 20, 200),
-                                 np.ones(200)])
-    normals = np.tile([0.0, 0.0, -1.0], (200, 1))
-    found = reach.light_reach(lights, receivers, normals, distance_limit_m=1.0,
-                              diagonal_m=30.0)
-    assert np.all(found.distance_m >= 1.0) and np.all(found.distance_m <= 30.0)
+    ground = np.vstack([np.column_stack([rng.uniform(0, 10, 60) + x, rng.uniform(0, 10, 60),
+                                         np.zeros(60)]) for x in (0.0, 100.0)])
+    lights = _lights(ground, np.outer(rng.uniform(0.5, 1.0, 120), np.ones(3)))
+    blocks = np.array([[x + dx, 4 + dy, dz] for x in (4.0, 104.0) for dx in (0, 2)
+                       for dy in (0, 2) for dz in (0, 2)], float)
+    receivers = reach.box_receivers(blocks)
+    found = reach.light_reach(lights, lights.positions_m, lights.directions, receivers,
+                              distance_limit_m=1.0, diagonal_m=110.5)
     assert found.fraction in reach.REACH_FRACTIONS and found.loss <= reach.MAX_LOSS
-    weak, strong = np.argmin(flux[:, 0]), np.argmax(flux[:, 0])
-    assert found.distance_m[weak] < found.distance_m[strong]
+    assert np.all(found.distance_m >= 1.0) and np.all(found.distance_m <= 110.5)
+    assert np.all(found.distance_m < 80.0)  # none reaches the other courtyard
+    cut = reach.spot_irradiance_w_m2(receivers, None, lights, found.distance_m)
+    full = reach.spot_irradiance_w_m2(receivers, None, lights)
+    assert cut.sum() >= 0.98 * full.sum()
+
+
+def test_lights_in_a_closed_room_reach_its_far_wall():
+    # A sunlit patch at one end of a 10 m x 4 m x 3 m room; the room is one box.
+    rng = np.random.default_rng(4)
+    patch = np.column_stack([rng.uniform(0, 2, 40), rng.uniform(0, 4, 40), np.zeros(40)])
+    lights = _lights(patch, np.full((40, 3), 0.5))
+    room = np.array([[x, y, z] for x in (0, 10) for y in (0, 4) for z in (0, 3)], float)
+    found = reach.light_reach(lights, patch, lights.directions, reach.box_receivers(room),
+                              distance_limit_m=1.0, diagonal_m=11.2)
+    far_wall_m = 10.0 - patch[:, 0]
+    assert np.all(found.distance_m >= far_wall_m)
+
+
+def test_box_receivers_lie_on_their_box():
+    box = np.array([[x, y, z] for x in (0, 2) for y in (0, 4) for z in (0, 6)], float)
+    points = reach.box_receivers(box, inset=0.0)
+    assert points.shape == (26, 3)
+    assert {tuple(p) for p in points} >= {(0, 0, 0), (2, 4, 6), (1, 2, 0), (1, 2, 6)}
 
 
 def test_cut_off_irradiance_matches_the_spot_profile_and_the_eevee_fade():
@@ -112,11 +132,3 @@ def test_cut_off_irradiance_matches_the_spot_profile_and_the_eevee_fade():
     assert reach.spot_irradiance_w_m2(point, down, lights)[0] == pytest.approx(0.25)
     faded = reach.spot_irradiance_w_m2(point, down, lights, np.array([4.0]))[0]
     assert faded == pytest.approx(0.25 * (1 - (2 / 4) ** 4) ** 2)
-
-
-def test_local_level_counts_far_lights_through_cells():
-    lights = _lights([[0.0, 0, 0], [10.0, 0, 0]], [[1.0] * 3, [1.0] * 3])
-    level = reach.local_light_level_w_m2(lights.positions_m, lights.flux_w, cell_m=1.0)
-    own = 1.0 / (np.pi * 0.25)
-    np.testing.assert_allclose(level, own + 1.0 / (np.pi * (100.0 + 0.25)))
-
