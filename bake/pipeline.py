@@ -140,8 +140,8 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
         if settings.mode == "thesis" and "colour" in settings.fixed:
             colour = scene_decisions.fixed_colour_decision(limits, rsm.sun_name)
         elif settings.mode == "thesis":
-            match_flux, colour = scene_decisions.colour_match_flux(rsm, sun_color, limits,
-                                                                   smoothed)
+            match_flux, colour = scene_decisions.colour_match_flux(
+                rsm, sun_color, limits, TEXTURE_COLOR_RANGE * limits.color, smoothed)
         if settings.mode == "thesis" and decisions is not None:
             decisions.append(colour.as_dict())
         labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,

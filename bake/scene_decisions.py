@@ -24,9 +24,11 @@ reaches the level's diagonal, none merged), texels (every lit texel is clustered
 
 
 def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,
-                      smoothed) -> tuple[np.ndarray | None, Decision]:
-    """The flux the colour test compares, or None for the texture-smoothed flux that
-    `smoothed()` returns; and the decision. sun_color : (3,) the sun lamp's colour."""
+                      color_range: float, smoothed) -> tuple[np.ndarray, Decision]:
+    """The flux the colour test compares and the decision: grey albedo skips the test,
+    a textured map gets the texture-smoothed flux that `smoothed()` returns, flat colours
+    the texels' own flux. sun_color : (3,) the sun lamp's colour; color_range : the
+    smoothing's colour range."""
     need = colour_need.colour_need(rsm.flux_w, np.asarray(sun_color, dtype=np.float64),
                                    limits.color)
     figures = {"greyness": round(need.greyness, 4), "grey_threshold": need.threshold,
@@ -37,11 +39,21 @@ def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,
             f"the lit albedo is grey: {colour_need.GREY_FLUX_SHARE:.0%} of the flux within "
             f"{need.greyness:.3f} of neutral, below {need.threshold:.3f} (half the colour "
             "limit), so no two texels can fail the test", figures)
-    return smoothed(), Decision(
-        "colour test", "texture-smoothed",
-        f"the lit albedo is coloured ({need.greyness:.3f} from neutral, threshold "
-        f"{need.threshold:.3f}); each texel's colour is averaged with similar neighbours so "
-        "a texture does not multiply the lights", figures)
+    textured = (colour_need.texture_share(rsm.flux_w, rsm.normals, rsm.pixel_index,
+                                          rsm.image_shape, limits.color, color_range)
+                if rsm.pixel_index is not None else 0.0)
+    figures |= {"texture_share": round(textured, 4),
+                "textured_threshold": colour_need.TEXTURED_SHARE}
+    if textured > colour_need.TEXTURED_SHARE:
+        return smoothed(), Decision(
+            "colour test", "texture-smoothed",
+            f"{textured:.0%} of neighbouring texels vary in colour (a texture): each texel's "
+            "colour is averaged with similar neighbours so the texture does not multiply "
+            "the lights", figures)
+    return rsm.flux_w, Decision(
+        "colour test", "thesis's fixed limit",
+        f"coloured ({need.greyness:.3f} from neutral) but flat: {textured:.1%} of "
+        f"neighbouring texels vary in colour, under {colour_need.TEXTURED_SHARE:.0%}", figures)
 
 
 def fixed_colour_decision(limits: MatchLimits, sun_name: str) -> Decision:

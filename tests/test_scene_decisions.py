@@ -39,14 +39,29 @@ def test_a_grey_scene_skips_the_colour_test_and_bakes_no_more_lights(empty_scene
     assert decided.flux_relative_error < 1e-6
 
 
-def test_a_coloured_scene_keeps_the_colour_test(empty_scene):
+def test_a_flat_coloured_scene_keeps_the_thesis_colour_test(empty_scene):
     _room(empty_scene)
     report = bake(bpy.context, BakeSettings(resolution=64))
     colour = _decision(report, "colour test")
-    assert colour["decided"] == "texture-smoothed" and colour["figures"]["greyness"] > 0.3
+    assert colour["decided"] == "thesis's fixed limit"
+    assert colour["figures"]["greyness"] > 0.3 and colour["figures"]["texture_share"] < 0.05
     # The red wall keeps lights of its own colour.
     colours = [tuple(ob.data.color) for ob in emit.generated_lights(empty_scene)]
     assert any(c[1] < 0.5 and c[2] < 0.5 for c in colours)
+
+
+def test_a_textured_floor_is_smoothed_and_bakes_fewer_lights(empty_scene):
+    floor = builders.plane(empty_scene, size=8.0, rgb=(0.6, 0.5, 0.4))
+    tree = floor.active_material.node_tree
+    noise = tree.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 20.0
+    tree.links.new(noise.outputs["Color"], tree.nodes["Diffuse BSDF"].inputs["Color"])
+    builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
+    decided = bake(bpy.context, BakeSettings(resolution=64))
+    colour = _decision(decided, "colour test")
+    assert colour["decided"] == "texture-smoothed" and colour["figures"]["texture_share"] > 0.3
+    fixed = bake(bpy.context, BakeSettings(resolution=64, fixed=("colour",)))
+    assert decided.lights < fixed.lights
 
 
 def test_every_light_gets_its_own_bounded_reach(empty_scene):

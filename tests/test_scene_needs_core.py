@@ -31,6 +31,18 @@ def test_grey_match_flux_makes_every_chromaticity_equal():
     np.testing.assert_allclose(grey, [[0.3] * 3, [1 / 3] * 3])
 
 
+def test_texture_share_tells_a_noise_texture_from_flat_colours():
+    rng = np.random.default_rng(2)
+    h = w = 32
+    pixel = np.arange(h * w)
+    up = np.tile([0.0, 0.0, 1.0], (h * w, 1))
+    halves = np.where((pixel % w < w // 2)[:, None], [0.8, 0.1, 0.1], [0.6, 0.6, 0.6])
+    noise = np.array([0.6, 0.5, 0.4]) * rng.uniform(0.5, 1.0, (h * w, 3))
+    flat = colour_need.texture_share(halves, up, pixel, (h, w), 0.1, 0.5)
+    textured = colour_need.texture_share(noise, up, pixel, (h, w), 0.1, 0.5)
+    assert flat == 0.0 and textured > 0.5
+
+
 def test_negligible_texels_give_their_flux_to_a_neighbour_and_the_total_is_kept():
     flux = np.array([[1.0] * 3, [0.001] * 3, [1.0] * 3, [0.002] * 3, [1.0] * 3])
     positions = np.array([[0.0, 0, 0], [0.1, 0, 0], [0.5, 0, 0], [0.9, 0, 0], [1.0, 0, 0]])
