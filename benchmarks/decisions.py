@@ -10,12 +10,14 @@ in one decision each, every one rendered with Cycles (and EEVEE where asked):
   reach       every light reaching the level's diagonal, none merged, the rest decided
   shadows-on  the default bake with Shadows On (every light) instead of Automatic
   no-shadows  the default bake with Shadows Off (the most a shadow decision can save)
+  drop-outside  the default bake with Drop Outside on (off by default)
 Prints one line per bake: lights, bake seconds, error (4x4-block relative L1 against the
 truth), energy ratio, render seconds per engine, and the decisions' figures.
 
 Run: .venv/bin/python benchmarks/decisions.py [--scenes cornell,interior,outdoor,samurai,textured]
        [--resolution 128] [--size 64] [--samples 64] [--eevee cornell,interior,outdoor]
-       [--repeat 2] [--json out/decisions.json]
+       [--repeat 2] [--json out/decisions.json]   (then a markdown table: with / without)
+     .venv/bin/python benchmarks/decisions.py --table out/decisions.json
 EEVEE renders through software GL on a CPU-only machine: slow, so only for the scenes named.
 """
 
@@ -23,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
 import sys
@@ -50,6 +51,7 @@ VARIANTS = {
     "reach": {"fixed": ("reach",)},
     "shadows-on": {"shadows": "ON"},
     "no-shadows": {"shadows": "OFF"},
+    "drop-outside": {"drop_outside": True},
 }
 EEVEE_VARIANTS = ("decided", "fixed", "reach", "shadows-on", "no-shadows")
 
@@ -87,6 +89,9 @@ def _figures(decisions: list[dict]) -> str:
                          f"({figures['merged_flux_share']:.2%} of flux)")
         elif effect == "texels":
             parts.append(f"dropped {figures['dropped_texels']} texels")
+        elif effect == "texels outside":
+            parts.append(f"dropped {figures['dropped_texels']} outside "
+                         f"({figures['dropped_flux_share']:.1%} of flux)")
         elif effect == "shadows":
             parts.append(f"shadows {figures['shadowed_lights']}/{figures['lights']}")
     return "; ".join(parts)
@@ -163,10 +168,58 @@ def _line(row: dict) -> str:
             f"{_figures(row['decisions'])}")
 
 
+# For the table: each decision against the bake without it (the default bake is "decided").
+WITHOUT = {"colour test": "colour", "texels": "texels", "reach": "reach",
+           "shadows": "shadows-on", "drop outside": "drop-outside"}
+
+
+def _what(row: dict, effect: str) -> str:
+    """What the default bake decided for one effect, in a few words."""
+    if effect == "drop outside":
+        found = [d for d in row["decisions"] if d["effect"] == "texels outside"]
+        return found[0]["decided"] if found else "off"
+    words = []
+    for decision in row["decisions"]:
+        if decision["effect"] == effect or (effect == "reach"
+                                            and decision["effect"] == "negligible lights"):
+            words.append(decision["decided"])
+    return "; ".join(words)
+
+
+def markdown(rows: list[dict]) -> str:
+    """One table row per scene and decision: with it (the default bake) / without it."""
+    lines = ["| scene | decision | decided | lights | Cycles error | EEVEE error | "
+             "bake s | EEVEE render s |", "|---|---|---|---|---|---|---|---|"]
+    by_key = {(row["scene"], row["variant"]): row for row in rows}
+    pair = lambda a, b, f: f"{f(a)} / {f(b)}"  # noqa: E731
+    for scene in dict.fromkeys(row["scene"] for row in rows):
+        decided = by_key.get((scene, "decided"))
+        if decided is None:
+            continue
+        for effect, variant in WITHOUT.items():
+            other = by_key.get((scene, variant))
+            if other is None:
+                continue
+            with_it, without = (other, decided) if effect == "drop outside" else (decided, other)
+            eevee = ("–" if "eevee_error" not in with_it or "eevee_error" not in without else
+                     pair(with_it["eevee_error"], without["eevee_error"], "{:.1%}".format))
+            render = ("–" if "eevee_render_s" not in with_it or "eevee_render_s" not in without
+                      else pair(with_it["eevee_render_s"], without["eevee_render_s"],
+                                "{:.1f}".format))
+            lines.append(
+                f"| {scene} | {effect} | {_what(with_it, effect)} | "
+                f"{with_it['lights']} / {without['lights']} | "
+                f"{pair(with_it['cycles_error'], without['cycles_error'], '{:.1%}'.format)} | "
+                f"{eevee} | {pair(with_it['bake_s'], without['bake_s'], '{:.2f}'.format)} | "
+                f"{render} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", default="cornell,interior,outdoor,samurai,textured")
-    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument("--variants", default=",".join(VARIANTS),
+                        help="comma-separated, of: " + ", ".join(VARIANTS))
     parser.add_argument("--resolution", type=int, default=128)
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--samples", type=int, default=64)
@@ -177,12 +230,18 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--repeat", type=int, default=2,
                         help="rounds of every bake and render; the fastest times are kept")
     parser.add_argument("--json", default="")
+    parser.add_argument("--table", default="",
+                        help="print the markdown table of this JSON of an earlier run and stop")
     args = parser.parse_args(argv)
     args.variants = [v for v in args.variants.split(",") if v]
     args.eevee = {s for s in args.eevee.split(",") if s}
     unknown = set(args.variants) - set(VARIANTS)
     if unknown:
         parser.error(f"unknown variants {sorted(unknown)}")
+    if args.table:
+        with open(args.table, encoding="utf-8") as stream:
+            print(markdown(json.load(stream)))
+        return 0
     indirect_spotlights.register()
     rows: list[dict] = []
     for name in [s for s in args.scenes.split(",") if s]:
@@ -190,6 +249,7 @@ def main(argv: list[str]) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as stream:
             json.dump(rows, stream, indent=2)
+    print(markdown(rows))
     return 0
 
 
