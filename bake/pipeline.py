@@ -256,11 +256,11 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 break
             yield "cluster", base + (0.3 + 0.6 * fraction) * share
         light_reach_m = reach_m
-        if "reach" not in settings.fixed and lights.count:
+        # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
+        if "reach" not in settings.fixed and settings.mode == "thesis" and lights.count:
             lights, light_reach_m, reached = scene_decisions.decide_reach(
                 lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
-                corners - rsm.origin_m, limits, reach_m, rsm.sun_name,
-                merge=settings.mode == "thesis")
+                corners - rsm.origin_m, limits, reach_m, rsm.sun_name)
             decisions += [decision.as_dict() for decision in reached]
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(

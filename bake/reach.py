@@ -44,6 +44,8 @@ MAX_LOSS = 0.01
 the box points."""
 LOSS_RECEIVERS = 1024
 """Lit texels (evenly spaced in map order) used as receivers, besides the box points."""
+CACHED_PAIRS = 12_000_000
+"""Light-receiver pairs up to which the contributions are kept between passes (float32)."""
 DARK_RECEIVER = 0.01
 """A receiver darker than this share of the median box point's bounce light asks no light
 to reach it for more than f of that floor: its bounce light is too faint to see. (The box
@@ -120,15 +122,18 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
 
     texels_m, texel_normals : (n, 3) lit texels in the lights' frame (at most
         LOSS_RECEIVERS of them are used, just off their surface).
-    box_points_m : (b, 3) omnidirectional receivers in the lights' frame (box_receivers).
+    box_points_m : (b, 3) omnidirectional receivers in the lights' frame (box_receivers; at
+        most LOSS_RECEIVERS of them, evenly spaced, are used).
     distance_limit_m : the matching distance limit (the cluster scale, for the lower bound).
     diagonal_m : the level's bounding-box diagonal (the upper bound, every light's distance
         before).
     """
     k = lights.count
     step = max(1, len(texels_m) // LOSS_RECEIVERS)
+    box_points_m = np.asarray(box_points_m, dtype=np.float64)
+    box_points_m = box_points_m[::max(1, len(box_points_m) // LOSS_RECEIVERS)]
     groups = [(texels_m[::step] + texel_normals[::step] * (0.01 * distance_limit_m),
-               texel_normals[::step]), (np.asarray(box_points_m, dtype=np.float64), None)]
+               texel_normals[::step]), (box_points_m, None)]
     groups = [(points, normals) for points, normals in groups if len(points)]
     receivers = sum(len(points) for points, _ in groups)
     diagonal = np.full(k, float(diagonal_m))
@@ -138,11 +143,21 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
     columns = [slice(start, start + chunk) for start in range(0, k, chunk)]
     soft_m = np.maximum(lights.radius_m, SOFT_LIMIT_FRACTION * distance_limit_m)
 
+    cache: dict[int, tuple] = {}
+    keep = k * receivers <= CACHED_PAIRS  # three passes read the same contributions
+
     def contributions():
-        for column in columns:
+        for number, column in enumerate(columns):
+            if number in cache:
+                yield cache[number]
+                continue
             parts = [_contributions(points, normals, lights, column, soft_m)
                      for points, normals in groups]
-            yield column, np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+            found = (column, np.vstack([p[0] for p in parts]).astype(np.float32),
+                     np.vstack([p[1] for p in parts]).astype(np.float32))
+            if keep:
+                cache[number] = found
+            yield found
 
     level = np.zeros(receivers)  # irradiance from every light, reaching the diagonal
     for _, irradiance, distance in contributions():

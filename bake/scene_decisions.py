@@ -107,17 +107,14 @@ def cull_texels(rsm: ReflectiveShadowMap, corners_m: np.ndarray, limits: MatchLi
 
 def decide_reach(lights: AggregateLights, local_m: np.ndarray, normals: np.ndarray,
                  flux_w: np.ndarray, area_m2: np.ndarray, corners_m: np.ndarray,
-                 limits: MatchLimits, diagonal_m: float, sun_name: str, merge: bool = True
+                 limits: MatchLimits, diagonal_m: float, sun_name: str
                  ) -> tuple[AggregateLights, np.ndarray, list[Decision]]:
-    """Merge negligible lights (with `merge`; not for the one-light-per-texel reference),
-    then give each light its reach. Lights, texel arrays and corners_m (8 b, 3), the
+    """Merge negligible lights, then give each light its reach. Lights, texel arrays and corners_m (8 b, 3), the
     rendering objects' bounding-box corners, in the map's local frame.
     Returns (lights, custom distance (k,) m, decisions)."""
-    decisions = []
-    if merge:
-        lights, merged = _merge_negligible(lights, local_m, normals, flux_w, area_m2, limits,
-                                           sun_name)
-        decisions.append(merged)
+    lights, merged = _merge_negligible(lights, local_m, normals, flux_w, area_m2, limits,
+                                       sun_name)
+    decisions = [merged]
     found = reach.light_reach(lights, local_m, normals, reach.box_receivers(corners_m),
                               limits.distance_m, diagonal_m)
     decisions.append(_distance_decision(found, diagonal_m, sun_name))

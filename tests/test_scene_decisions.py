@@ -167,5 +167,5 @@ def test_the_per_texel_reference_keeps_one_light_per_texel(empty_scene):
     _room(empty_scene)
     report = bake(bpy.context, BakeSettings(resolution=32, mode="texel"))
     effects = {d["effect"] for d in report.decisions}
-    assert "colour test" not in effects and "negligible lights" not in effects
-    assert report.lights == report.texels and "reach" in effects
+    assert not effects & {"colour test", "negligible lights", "reach"}
+    assert report.lights == report.texels
