@@ -11,7 +11,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import bounce, bounce_capture, capture, clustering, emit, ownership
+from . import bounce, bounce_capture, capture, clustering, emit, ownership, scene_decisions
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -43,12 +43,16 @@ class BakeSettings:
     limits: MatchLimits = field(default_factory=MatchLimits)
     bounce_intensity: float = 1.0
     light_budget: int = 0
-    shadows: str = "ON"
+    shadows: str = "AUTO"
     max_bounces: int = 1
     """Bounces of sun light the bake may simulate; 1 is the sun's first bounce only. Each
     further bounce is simulated only when its estimated light on the receivers exceeds
     bounce_threshold of the first bounce's (bake/bounce_capture.py)."""
     bounce_threshold: float = bounce.DEFAULT_THRESHOLD
+    drop_outside: bool = False
+    """Drop sun-lit texels that can light nothing inside the level (scene_decisions)."""
+    fixed: tuple[str, ...] = ()
+    """Effects done the thesis's fixed way instead of decided (scene_decisions.FIXED_EFFECTS)."""
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
@@ -69,6 +73,10 @@ class BakeSettings:
                             f"1..{bounce.MAX_BOUNCES}")
         if not (np.isfinite(self.bounce_threshold) and 0.0 <= self.bounce_threshold <= 1.0):
             raise BakeError(f"bounce threshold {self.bounce_threshold} must be 0..1")
+        unknown = set(self.fixed) - set(scene_decisions.FIXED_EFFECTS)
+        if unknown:
+            raise BakeError(f"unknown fixed effect {', '.join(sorted(unknown))}: use "
+                            f"{', '.join(scene_decisions.FIXED_EFFECTS)}")
         return self
 
     def as_dict(self) -> dict:
@@ -117,9 +125,11 @@ def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
     return lights.shifted(rsm.origin_m), limits
 
 
-def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
+def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
+                      sun_color=(1.0, 1.0, 1.0), decisions: list | None = None):
     """Generator: yields the fraction done, returns (lights relative to rsm.origin_m, the
     matching limits used (limits_for_level), the texels' local positions (n, 3) m).
+    The colour-test decision (scene_decisions) is appended to `decisions` if given.
 
     Clusters relative to the RSM's own render origin: the positions are then exactly those
     the renderer produced, so a level far from the origin clusters as it would at the origin.
@@ -128,12 +138,22 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
     local_m = rsm.positions_m - rsm.origin_m
     try:
         match_flux = rsm.flux_w
-        if settings.mode == "thesis" and rsm.pixel_index is not None:
+
+        def smoothed():
+            if rsm.pixel_index is None:
+                return rsm.flux_w
             radius = int(min(round(TEXTURE_SMOOTHING_FRACTION * limits.distance_m
                                    / rsm.texel_size_m), rsm.resolution))
-            match_flux = texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
-                                               rsm.image_shape, radius,
-                                               TEXTURE_COLOR_RANGE * limits.color)
+            return texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
+                                         rsm.image_shape, radius,
+                                         TEXTURE_COLOR_RANGE * limits.color)
+        if settings.mode == "thesis" and "colour" in settings.fixed:
+            colour = scene_decisions.fixed_colour_decision(limits, rsm.sun_name)
+        elif settings.mode == "thesis":
+            match_flux, colour = scene_decisions.colour_match_flux(
+                rsm, sun_color, limits, TEXTURE_COLOR_RANGE * limits.color, smoothed)
+        if settings.mode == "thesis" and decisions is not None:
+            decisions.append(colour.as_dict())
         labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
                                                       rsm.surface_area_m2, settings.mode,
                                                       limits)).labels
@@ -193,7 +213,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     corners = capture.lit_geometry_corners(view_layer, depsgraph)
     if len(corners) == 0:
         raise BakeError("nothing for the sun to light: the scene has no geometry that renders")
-    # Every generated light reaches across the whole level: EEVEE must not cut it off early.
+    # At most across the whole level: EEVEE must not cut a light off early (scene_decisions
+    # shortens each light's reach to where its light stops mattering).
     reach_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
     previous = emit.previous_sources(scene) if keep_edits else {}
     protected = emit.protected_lights(scene) if keep_edits else []
@@ -201,8 +222,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
     if settings.max_bounces > 1:
         seconds["bounces"] = 0.0
-    batches = []
     decisions: list[dict] = []
+    batches = []
     sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                    for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
@@ -226,13 +247,19 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 rsm.texel_size_m)
             claimed = int(on_source.sum())
             rsm = rsm.without(on_source)
+        if "texels" not in settings.fixed or settings.drop_outside:
+            rsm, culled = scene_decisions.cull_texels(
+                rsm, corners, limits_for_level(settings.limits, rsm.texel_size_m,
+                                               rsm.level_size_m),
+                settings.drop_outside, negligible="texels" not in settings.fixed)
+            decisions += [decision.as_dict() for decision in culled]
         seconds["capture"] += time.perf_counter() - tick
         yield "cluster", base + 0.3 * share
         tick = time.perf_counter()
         budgeted = dataclasses.replace(
             settings, light_budget=max(1, settings.light_budget - len(protected))
             if settings.light_budget else 0)
-        steps = cluster_rsm_steps(rsm, budgeted)
+        steps = cluster_rsm_steps(rsm, budgeted, sun.color, decisions)
         while True:
             try:
                 fraction = next(steps)
@@ -240,6 +267,13 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 lights, limits, local_m = finished.value
                 break
             yield "cluster", base + (0.3 + 0.6 * fraction) * share
+        light_reach_m = reach_m
+        # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
+        if "reach" not in settings.fixed and settings.mode == "thesis" and lights.count:
+            lights, light_reach_m, reached = scene_decisions.decide_reach(
+                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+                corners - rsm.origin_m, limits, reach_m, rsm.sun_name)
+            decisions += [decision.as_dict() for decision in reached]
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
                 lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
@@ -247,10 +281,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 clearance_m=max(limits.depth_m, rsm.texel_size_m))
         else:
             shadows = np.full(lights.count, settings.shadows == "ON")
+        decisions.append(scene_decisions.shadow_decision(shadows, settings.shadows,
+                                                         rsm.sun_name).as_dict())
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
-            offset_m=rsm.texel_size_m, reach_m=reach_m,
+            offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
@@ -269,7 +305,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                                                   len(lit_suns) > 1)
             seconds["bounces"] += time.perf_counter() - tick
             sun_batch = batches[-1]
-            batches.extend(dataclasses.replace(sun_batch, lights=item.lights,
+            # Further bounces' lights reach across the level (their reach is not decided).
+            batches.extend(dataclasses.replace(sun_batch, lights=item.lights, reach_m=reach_m,
                                                shadows=item.shadows, bounce=item.bounce)
                            for item in further.bounces)
             decisions.extend(further.decisions)

@@ -54,6 +54,11 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--bounce-threshold", type=float, default=None,
                       help="simulate a further bounce only above this fraction of the first "
                            "bounce's light (default: the scene's setting)")
+    bake.add_argument("--drop-outside", action="store_true", default=None,
+                      help="leave out sun-lit surfaces that can light nothing inside the level")
+    bake.add_argument("--fixed", default="",
+                      help="comma-separated effects done the thesis's fixed way instead of "
+                           "decided per scene: colour, reach, texels")
     bake.add_argument("--rebake-all", action="store_true",
                       help="discard hand edits to generated lights and bring back deleted ones")
     bake.add_argument("--quiet", action="store_true", help="print errors only")
@@ -172,6 +177,8 @@ def _bake_command(args, open_file: bool) -> int:
             max_bounces=stored.max_bounces if args.max_bounces is None else args.max_bounces,
             bounce_threshold=stored.bounce_threshold if args.bounce_threshold is None
             else args.bounce_threshold,
+            drop_outside=stored.drop_outside if args.drop_outside is None else True,
+            fixed=tuple(name for name in args.fixed.split(",") if name),
         ).validated()
     except (ValueError, BakeError) as error:
         raise _CommandError(str(error), EXIT_USAGE) from error

@@ -117,7 +117,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                ("OFF", "Off", "No generated light casts shadows: fastest, light leaks"),
                ("AUTO", "Automatic", "Shadows only for lights with lit geometry in front "
                                      "of them that could block their light")],
-        default="ON")
+        default="AUTO")
     max_bounces: IntProperty(
         name="Max Bounces", default=1, min=1, max=bounce.MAX_BOUNCES,
         description="Bounces of sun light to bake; 1 bakes the sun's first bounce only. "
@@ -129,6 +129,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         description="Simulate a further bounce only when its estimated light on the "
                     "surfaces exceeds this fraction of the first bounce's (from the albedos "
                     "and how enclosed the lit region is)")
+    drop_outside: BoolProperty(
+        name="Drop Outside", default=False,
+        description="Leave out sun-lit surfaces that can light nothing inside the level "
+                    "(a roof's top under an open sky): fewer lights, their light is lost")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="Collection that holds the generated lights")
@@ -183,7 +187,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                                color=self.color, depth_m=self.depth_m),
             bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
             shadows=self.shadows, max_bounces=self.max_bounces,
-            bounce_threshold=self.bounce_threshold)
+            bounce_threshold=self.bounce_threshold, drop_outside=self.drop_outside)
 
     def store_report(self, report: BakeReport) -> None:
         self.last_lights = report.lights

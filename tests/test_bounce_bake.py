@@ -25,6 +25,11 @@ def _by_bounce(scene) -> dict[int, list]:
     return found
 
 
+def _bounce_decisions(report):
+    """The report's decisions on further bounces (the bake's other decisions left out)."""
+    return [d for d in report.decisions if d["effect"].startswith("bounce")]
+
+
 @pytest.fixture(scope="module")
 def cornell_two_bounces(addon):
     """The Cornell box baked once with at most 2 bounces (module scope: one bake for the
@@ -38,7 +43,7 @@ def cornell_two_bounces(addon):
 def test_cornell_box_with_two_bounces_emits_bounce_2_lights_carrying_the_reflected_flux(
         cornell_two_bounces):
     scene, report = cornell_two_bounces
-    (decision,) = report.decisions
+    (decision,) = _bounce_decisions(report)
     assert decision["effect"] == "bounce 2" and decision["decided"] == "simulated"
     figures = decision["figures"]
     assert figures["estimated_fraction"] > figures["threshold"] == 0.05
@@ -79,13 +84,13 @@ def test_open_ground_plane_decides_not_to_simulate_bounce_2_and_says_so(empty_sc
     builders.plane(empty_scene, "Ground", size=20.0, rgb=(0.8, 0.8, 0.8))
     builders.sun(empty_scene, direction=(0.3, 0.2, -0.9))
     report = bake(bpy.context, BakeSettings(resolution=32, max_bounces=3))
-    assert [(d["effect"], d["decided"]) for d in report.decisions] == [
+    assert [(d["effect"], d["decided"]) for d in _bounce_decisions(report)] == [
         ("bounce 2", "skipped"), ("bounce 3", "skipped")]
-    figures = report.decisions[0]["figures"]
+    figures = _bounce_decisions(report)[0]["figures"]
     assert figures["hit_fraction"] == 0.0 and figures["estimated_fraction"] == 0.0
     assert set(_by_bounce(empty_scene)) == {1}
-    assert report.decision_lines()[0].startswith(
-        "bounce 2: skipped (estimated 0.0% of the first bounce's light on the receivers")
+    assert any(line.startswith("bounce 2: skipped (estimated 0.0% of the first bounce's "
+                               "light on the receivers") for line in report.decision_lines())
 
 
 def test_a_rebake_with_one_bounce_removes_the_bounce_lights_and_clear_removes_all(
@@ -96,7 +101,7 @@ def test_a_rebake_with_one_bounce_removes_the_bounce_lights_and_clear_removes_al
     records = {source.bounce for source in scene.indirect_spotlights.sources}
     assert records == {1, 2}
     report = bake(bpy.context, BakeSettings(resolution=32))
-    assert set(_by_bounce(scene)) == {1} and report.decisions == []
+    assert set(_by_bounce(scene)) == {1} and _bounce_decisions(report) == []
     bake(bpy.context, BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0))
     assert emit.remove_generated(scene) > 0
     assert emit.generated_lights(scene) == [] and len(scene.indirect_spotlights.sources) == 0
@@ -111,7 +116,7 @@ def test_a_kept_bounce_2_light_survives_a_rebake_and_is_not_doubled(empty_scene)
     kept_flux = max(strongest.indirect_spotlight.flux_w)
     report = bake(bpy.context, settings)
     assert strongest.name in scene.objects and report.kept_lights == 1
-    assert report.decisions[0]["figures"]["texels_owned_by_kept_lights"] > 0
+    assert _bounce_decisions(report)[0]["figures"]["texels_owned_by_kept_lights"] > 0
     # No new bounce-2 light sits on the kept light's source with its flux again.
     others = [ob for ob in _by_bounce(scene)[2] if ob != strongest]
     nearest = min(others, key=lambda ob: (ob.location - strongest.location).length)
@@ -161,7 +166,7 @@ def test_evaluate_with_two_bounces_compares_with_a_two_bounce_truth(empty_scene,
     assert "decided bounce 2: simulated" in capsys.readouterr().err
     data = json.loads(report.read_text(encoding="utf-8"))
     assert data["settings"]["bounces"] == 2 and data["settings"]["bake"]["max_bounces"] == 2
-    assert data["baked"]["decisions"][0]["effect"] == "bounce 2"
+    assert "bounce 2" in {d["effect"] for d in data["baked"]["decisions"]}
     assert data["baked"]["bake_seconds"]["bounces"] > 0.0
     # The two-bounce bake carries the box's second bounce (one bounce alone gives about 0.63
     # of this truth's light at RSM 64 with the lamp's framing). At RSM 32 and 48 px where the

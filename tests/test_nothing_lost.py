@@ -223,9 +223,11 @@ def test_a_bake_with_further_bounces_changes_nothing_but_the_generated_lights(ba
     before = _snapshot(baked)
     report = bake(bpy.context, BOUNCES)
     after = _snapshot(baked)
-    assert [d["decided"] for d in report.decisions] == ["simulated", "simulated"]  # two suns
+    bounces = [d for d in report.decisions if d["effect"] == "bounce 2"]
+    assert [d["decided"] for d in bounces] == ["simulated", "simulated"]  # two suns
+    lines = [line for line in report.decision_lines() if line.startswith("bounce 2")]
     assert [line.endswith(f"; sun '{sun}')") for line, sun in
-            zip(report.decision_lines(), ("Sun", "Evening"))] == [True, True]
+            zip(lines, ("Sun", "Evening"))] == [True, True]
     assert {ob.indirect_spotlight.bounce for ob in emit.generated_lights(baked)} == {1, 2}
     # No temporary scene, camera, lamp, collection or world is left behind.
     generated = {name for name, *_ in after["generated"]}

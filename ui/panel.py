@@ -66,6 +66,7 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
         row = controls.row()
         row.active = settings.max_bounces > 1
         row.prop(settings, "bounce_threshold")
+        controls.prop(settings, "drop_outside")
 
         layout.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
         row = layout.row(align=True)
