@@ -16,8 +16,8 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
+from . import light_models
 from .clustering import AggregateLights
-from .units import SPOT_180_POWER_PER_FLUX, emitted_flux_of_spot, spot_power_and_color
 
 COLLECTION_NAME = "Indirect Spotlights"
 SPOT_SIZE_RAD = math.pi  # 180 deg: the hemisphere in front of the surface
@@ -33,7 +33,8 @@ _RELATIVE_TOLERANCE = 1e-4  # energy and colour
 class LightBatch:
     """The lights of one sun.
 
-    offset_m : how far off its surface each light sits, metres.
+    offset_m : the RSM's texel size, metres: a plain spot sits this far off its surface
+        (light_models.geometry gives every model's offset and size from it).
     reach_m : EEVEE custom cut-off distance, metres.
     intensity : bounce intensity multiplier (global x per sun) on the lights' power.
     shadows : (k,) bool, whether each light casts shadows.
@@ -45,6 +46,7 @@ class LightBatch:
     reach_m: float
     intensity: float = 1.0
     shadows: np.ndarray | None = None
+    light_model: str = "SPOT"
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -126,15 +128,24 @@ def _new_light(name: str) -> bpy.types.Object:
 
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
            color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
-           bake_id: int) -> None:
-    """Make `ob` the spot light of one cluster (every field, so a reused light is fresh)."""
-    data = ob.data
-    data.spot_size = SPOT_SIZE_RAD
-    data.spot_blend = SPOT_BLEND
+           light_type: str, size_m: float, bake_id: int) -> None:
+    """Make `ob` the light of one cluster (every field, so a reused light is fresh).
+
+    light_type 'SPOT' (size_m its radius) or 'AREA' (a disk, size_m its diameter)."""
+    if ob.data.type != light_type:
+        ob.data.type = light_type
+    data = ob.data  # after a type change Blender hands out the new type's struct
+    if light_type == "AREA":
+        data.shape = "DISK"
+        data.size = size_m
+        data.spread = math.pi
+    else:
+        data.spot_size = SPOT_SIZE_RAD
+        data.spot_blend = SPOT_BLEND
+        data.show_cone = False
+        data.shadow_soft_size = size_m
     data.energy = power_w
     data.color = color
-    data.shadow_soft_size = 0.0
-    data.show_cone = False
     data.use_shadow = shadow
     # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
     # weak, so they get an explicit reach instead of going silently black.
@@ -165,9 +176,12 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
     rows = []
     for batch in batches:
         lights = batch.lights
-        flux_power_w, color = spot_power_and_color(lights.flux_w)
+        flux_power_w, color = light_models.power_and_color(batch.light_model, lights.flux_w)
         power_w = flux_power_w * batch.intensity
-        positions = lights.positions_m + lights.directions * batch.offset_m
+        offsets_m, sizes_m = light_models.geometry(batch.light_model, lights.area_m2,
+                                                   batch.offset_m)
+        light_type = light_models.blender_type(batch.light_model)
+        positions = lights.positions_m + lights.directions * offsets_m[:, None]
         values = (positions, lights.directions, power_w, color, lights.flux_w, lights.radius_m)
         if not all(np.all(np.isfinite(v)) for v in values):
             raise ValueError("refusing to emit lights with NaN or infinite values")
@@ -177,7 +191,7 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
             light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
                      color[row].tolist(), lights.flux_w[row].tolist(),
                      int(lights.texel_count[row]), float(lights.area_m2[row]), batch.reach_m,
-                     bool(shadows[row]))
+                     bool(shadows[row]), light_type, float(sizes_m[row]))
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]))
             rows.append((light, source))
@@ -205,7 +219,8 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     protected = [ob for ob in existing if is_protected(ob)] if keep_edits else []
     protected_set = set(protected)
     free = [ob for ob in existing if ob not in protected_set]
-    reused = [ob for ob in free if ob.data.type == "SPOT" and ob.data.users == 1][:len(rows)]
+    reused = [ob for ob in free if ob.data.type in ("SPOT", "AREA")
+              and ob.data.users == 1][:len(rows)]
     created: list[bpy.types.Object] = []
     try:
         taken = set(bpy.data.objects.keys())
@@ -269,7 +284,8 @@ def apply_intensity(scene: bpy.types.Scene) -> int:
         if is_protected(ob):
             continue
         tag = ob.indirect_spotlight
-        energy = SPOT_180_POWER_PER_FLUX * max(tag.flux_w) * light_intensity(ob, scene)
+        energy = (light_models.POWER_PER_FLUX[ob.data.type] * max(tag.flux_w)
+                  * light_intensity(ob, scene))
         ob.data.energy = energy
         tag.baked_energy = ob.data.energy
         changed += 1
@@ -277,12 +293,16 @@ def apply_intensity(scene: bpy.types.Scene) -> int:
 
 
 def emitted_flux_w(objects: list[bpy.types.Object]) -> np.ndarray:
-    """Flux (3,) W per channel that the given spot lights emit, read back from Blender."""
-    if not objects:
-        return np.zeros(3)
-    power = np.array([ob.data.energy for ob in objects])
-    color = np.array([tuple(ob.data.color) for ob in objects])
-    return emitted_flux_of_spot(power, color).sum(axis=0)
+    """Flux (3,) W per channel that the given generated lights (spots or disks) emit, read
+    back from Blender."""
+    total = np.zeros(3)
+    for light_type in ("SPOT", "AREA"):
+        chosen = [ob for ob in objects if ob.data.type == light_type]
+        if chosen:
+            power = np.array([ob.data.energy for ob in chosen])
+            color = np.array([tuple(ob.data.color) for ob in chosen])
+            total += light_models.flux_of(light_type, power, color).sum(axis=0)
+    return total
 
 
 def baked_flux_w(scene: bpy.types.Scene, objects: list[bpy.types.Object]) -> np.ndarray:

@@ -449,14 +449,17 @@ def evaluate(context: bpy.types.Context, settings: EvaluateSettings,
             seconds["baked"] = time.perf_counter() - tick
             per_texel = None
             reference = settings.reference_resolution
-            if settings.bake.mode == "texel" and reference == settings.bake.resolution:
+            # The reference is always one plain spot per texel (issue #4's yardstick).
+            if (settings.bake.mode == "texel" and reference == settings.bake.resolution
+                    and settings.bake.light_model == "SPOT"):
                 per_texel = baked
             elif reference > 0:
                 tick = time.perf_counter()
                 step(f"bake (one light per texel, {reference}) and render")
                 per_texel = bake_and_render(
                     temp, view_layer.name, replace(settings.bake, mode="texel",
-                                                   resolution=reference),
+                                                   resolution=reference, light_model="SPOT",
+                                                   light_budget=0),
                     truth, settings, directory, eevee=False)
                 seconds["per_texel"] = time.perf_counter() - tick
     finally:

@@ -11,7 +11,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import capture, clustering, emit, ownership
+from . import capture, clustering, emit, light_models, ownership, refine
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -26,6 +26,9 @@ does not split lights by colour, distinct colours still do. The lights' flux is 
 own, unsmoothed."""
 
 SHADOW_MODES = ("ON", "OFF", "AUTO")
+MODES = clustering.MODES + ("adaptive",)
+"""thesis and texel (clustering.py), adaptive: error-driven splitting to a light budget
+(refine.py)."""
 
 StageProgress = Callable[[str, float], None]
 """Called with a stage name ('capture', 'cluster', 'emit') and the fraction of the whole bake
@@ -44,12 +47,21 @@ class BakeSettings:
     bounce_intensity: float = 1.0
     light_budget: int = 0
     shadows: str = "ON"
+    light_model: str = "SPOT"
+    error_target: float = 0.0
+    """adaptive mode: stop splitting once the estimated error is at most this fraction
+    (0: spend the whole light budget)."""
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
             raise BakeError(f"unknown engine {self.engine!r}: use CYCLES or EEVEE")
-        if self.mode not in clustering.MODES:
-            raise BakeError(f"unknown mode {self.mode!r}: use thesis or texel")
+        if self.mode not in MODES:
+            raise BakeError(f"unknown mode {self.mode!r}: use thesis, texel or adaptive")
+        if self.light_model not in light_models.LIGHT_MODELS:
+            raise BakeError(f"unknown light model {self.light_model!r}: use "
+                            f"{', '.join(light_models.LIGHT_MODELS)}")
+        if not (np.isfinite(self.error_target) and 0.0 <= self.error_target < 1.0):
+            raise BakeError(f"error target {self.error_target} must be a fraction in 0..1")
         # Blender renders no fewer than 4 pixels a side.
         if not 4 <= self.resolution <= 8192:
             raise BakeError(f"resolution {self.resolution} is out of range 4..8192")
@@ -80,6 +92,9 @@ class BakeReport:
     kept_lights: int = 0
     decisions: list[dict] = field(default_factory=list)
     """What the bake decided to simulate and why: Decision.as_dict() each."""
+    estimated_error: float = 0.0
+    """Estimated relative L1 against one light per texel (refine.estimated_error, no
+    rendering, no shadows), flux-weighted over the suns; 0 for one light per texel."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -90,7 +105,8 @@ class BakeReport:
     def summary(self) -> str:
         kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
         return (f"Baked {self.lights} lights from {self.texels} texels "
-                f"in {self.seconds['total']:.2f} s{kept}")
+                f"in {self.seconds['total']:.2f} s{kept}; estimated error against one light "
+                f"per texel {100.0 * self.estimated_error:.1f}%")
 
     def decision_lines(self) -> list[str]:
         return [Decision(**decision).line() for decision in self.decisions]
@@ -124,9 +140,15 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
             match_flux = texture_smoothed_flux(rsm.flux_w, rsm.normals, rsm.pixel_index,
                                                rsm.image_shape, radius,
                                                TEXTURE_COLOR_RANGE * limits.color)
-        labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
-                                                      rsm.surface_area_m2, settings.mode,
-                                                      limits)).labels
+        if settings.mode == "adaptive":
+            budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+            labels, _ = yield from refine.adaptive_label_steps(
+                local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
+                budget, settings.error_target, settings.light_model)
+        else:
+            labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
+                                                          rsm.surface_area_m2, settings.mode,
+                                                          limits)).labels
     except ValueError as error:
         raise BakeError(f"cannot cluster the texels of sun '{rsm.sun_name}': {error}") from error
     except MemoryError as error:
@@ -134,6 +156,8 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings):
                         "lower the resolution") from error
     # The lights carry the texels' own flux: smoothing only steered the colour test.
     lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2)
+    if settings.mode == "adaptive":
+        return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m), limits, local_m
     if settings.light_budget:
         budget = max(1, settings.light_budget)
         lights = clustering.merge_to_budget(lights, local_m, rsm.normals, rsm.flux_w,
@@ -194,6 +218,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                    for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
     texels = 0
+    estimated_weighted = 0.0
     share = 0.9 / len(lit_suns)
     for index, sun in enumerate(lit_suns):
         base = index * share
@@ -234,11 +259,16 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 clearance_m=max(limits.depth_m, rsm.texel_size_m))
         else:
             shadows = np.full(lights.count, settings.shadows == "ON")
+        estimated = refine.estimated_error(lights, local_m, rsm.normals, rsm.flux_w,
+                                           rsm.surface_area_m2, rsm.texel_size_m,
+                                           settings.light_model) if rsm.texel_count else 0.0
+        estimated_weighted += estimated * float(rsm.total_flux_w.sum())
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
             offset_m=rsm.texel_size_m, reach_m=reach_m,
-            intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
+            intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
+            light_model=settings.light_model))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -246,7 +276,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                             "texel_size_m": rsm.texel_size_m,
                             "flux_texels_w": rsm.total_flux_w.tolist(),
                             "flux_lights_w": lights.flux_w.sum(axis=0).tolist(),
-                            "limits": asdict(limits)})
+                            "limits": asdict(limits), "estimated_error": estimated})
     if texels == 0 and not protected:
         raise BakeError("nothing is lit: the sun's view holds no surface that reflects light")
 
@@ -259,4 +289,5 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
         flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
         settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
-        kept_lights=len(protected))
+        kept_lights=len(protected),
+        estimated_error=estimated_weighted / max(float(flux_texels.sum()), 1e-300))

@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--engine", choices=("cycles", "eevee"), default="cycles")
     bake.add_argument("--resolution", type=int, default=256,
                       help="texels along the RSM's longer side (default 256)")
-    bake.add_argument("--mode", choices=("thesis", "texel"), default="thesis")
+    bake.add_argument("--mode", choices=("thesis", "texel", "adaptive"), default="thesis")
+    _add_light_model_options(bake)
     bake.add_argument("--sun", default="", help="bake only this sun (object name)")
     bake.add_argument("--scene", default="", help="scene to bake (default: the active one)")
     bake.add_argument("--intensity", type=float, default=None,
@@ -59,6 +60,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_light_model_options(parser) -> None:
+    parser.add_argument("--light-model", choices=("spot", "soft_spot", "disk"), default=None,
+                        help="light of each cluster: 180-degree spot, spot with the cluster's "
+                             "radius, or a disk area light of the cluster's area (default: the "
+                             "scene's setting for bake, spot for evaluate)")
+    parser.add_argument("--error-target", type=float, default=0.0,
+                        help="adaptive mode: stop adding lights once the estimated error "
+                             "against one light per texel is this fraction (default 0: spend "
+                             "the budget)")
+
+
 def _add_evaluate_parser(commands) -> None:
     evaluate = commands.add_parser(
         "evaluate", help="measure a bake against Cycles' one-bounce ground truth (saves nothing)")
@@ -69,7 +81,11 @@ def _add_evaluate_parser(commands) -> None:
                           help="capture engine of the bake")
     evaluate.add_argument("--resolution", type=int, default=256,
                           help="RSM texels along the longer side (default 256)")
-    evaluate.add_argument("--mode", choices=("thesis", "texel"), default="thesis")
+    evaluate.add_argument("--mode", choices=("thesis", "texel", "adaptive"), default="thesis")
+    _add_light_model_options(evaluate)
+    evaluate.add_argument("--budget", type=int, default=0,
+                          help="most lights of the evaluated bake, 0 for no limit (adaptive: "
+                               "2%% of the texels)")
     evaluate.add_argument("--sun", default="", help="evaluate only this sun (object name)")
     evaluate.add_argument("--scene", default="", help="scene to evaluate (default: the active one)")
     for name, default, unit in (("distance", 1.0, "m"), ("direction", 0.1, ""),
@@ -157,6 +173,8 @@ def _bake_command(args, open_file: bool) -> int:
             else args.intensity,
             light_budget=stored.light_budget if args.budget is None else args.budget,
             shadows=stored.shadows if args.shadows is None else args.shadows.upper(),
+            light_model=stored.light_model if args.light_model is None
+            else args.light_model.upper(), error_target=args.error_target,
         ).validated()
     except (ValueError, BakeError) as error:
         raise _CommandError(str(error), EXIT_USAGE) from error

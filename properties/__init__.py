@@ -14,7 +14,9 @@ from . import presets
 
 _DEFAULT_LIMITS = MatchLimits()
 _MODE_ITEMS = [("thesis", "Clustered", "Cluster texels into few lights (Orsvärn 2014)"),
-               ("texel", "Per Texel", "One light per lit texel: the reference, many lights")]
+               ("texel", "Per Texel", "One light per lit texel: the reference, many lights"),
+               ("adaptive", "Adaptive", "Spend the light budget (2% of the texels if 0) where "
+                                        "the estimated error is largest")]
 
 
 def _is_sun(_self, ob: bpy.types.Object) -> bool:
@@ -79,9 +81,19 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         description="Resolution and matching limits together; Custom leaves them to you")
     mode: EnumProperty(
         name="Mode",
-        items=[("thesis", "Clustered", "Cluster texels into few lights (Orsvärn 2014)"),
-               ("texel", "Per Texel", "One light per lit texel: the reference, many lights")],
-        default="thesis")
+        items=_MODE_ITEMS, default="thesis")
+    light_model: EnumProperty(
+        name="Light Model",
+        items=[("SPOT", "Spot", "180-degree spot one texel off the surface; glTF exports it"),
+               ("SOFT_SPOT", "Soft Spot", "Spot with the radius of the cluster's area, that "
+                                          "far off the surface"),
+               ("DISK", "Disk", "Disk area light of the cluster's area: exact Lambertian; "
+                                "glTF has no area lights")],
+        default="SPOT")
+    error_target: FloatProperty(
+        name="Error Target", default=0.0, min=0.0, max=0.99, subtype="FACTOR",
+        description="Adaptive mode: stop adding lights once the estimated error against one "
+                    "light per texel is this low; 0 spends the whole budget")
     distance_m: FloatProperty(
         name="Distance", default=_DEFAULT_LIMITS.distance_m, min=1e-6, unit="LENGTH",
         update=_quality_changed,
@@ -140,6 +152,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     last_emit_s: FloatProperty(name="Emit Seconds", default=0.0, unit="TIME_ABSOLUTE")
     last_resolution: IntProperty(name="Baked Resolution", default=0)
     last_mode: EnumProperty(name="Baked Mode", items=_MODE_ITEMS, default="thesis")
+    last_estimated_error: FloatProperty(
+        name="Estimated Error", default=0.0, subtype="FACTOR",
+        description="The last bake's estimated error against one light per texel (no "
+                    "rendering, no shadows)")
     last_decisions: StringProperty(
         name="Decisions", default="",
         description="What the last bake decided to simulate and why, one line each")
@@ -170,7 +186,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
             limits=MatchLimits(distance_m=self.distance_m, direction=self.direction,
                                color=self.color, depth_m=self.depth_m),
             bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
-            shadows=self.shadows)
+            shadows=self.shadows, light_model=self.light_model,
+            error_target=self.error_target)
 
     def store_report(self, report: BakeReport) -> None:
         self.last_lights = report.lights
@@ -186,6 +203,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_emit_s = report.seconds["emit"]
         self.last_resolution = report.settings["resolution"]
         self.last_mode = report.settings["mode"]
+        self.last_estimated_error = report.estimated_error
         self.last_decisions = "\n".join(report.decision_lines())
 
     def store_evaluation(self, evaluation) -> None:

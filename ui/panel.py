@@ -50,6 +50,9 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
             column.label(text=f"Typical: {TYPICAL[settings.preset]}", icon="TIME")
         column.prop(settings, "resolution")
         column.prop(settings, "mode")
+        column.prop(settings, "light_model")
+        if settings.mode == "adaptive":
+            column.prop(settings, "error_target")
 
         limits = layout.column(heading="Matching", align=True)
         limits.active = settings.mode == "thesis"
@@ -78,6 +81,8 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
                            f"{settings.last_texels} texels")
             box.label(text=f"{settings.last_seconds:.2f} s, flux error "
                            f"{settings.last_flux_error:.1e}")
+            box.label(text=f"Estimated error against one light per texel "
+                           f"{settings.last_estimated_error:.1%}")
             if abs(settings.last_distance_m - settings.distance_m) > 1e-9 * settings.distance_m:
                 box.label(text=f"Limits scaled to the level: distance "
                                f"{settings.last_distance_m:.3g} m, depth "

@@ -1,0 +1,130 @@
+"""A bake's error against one light per texel, estimated in NumPy (no rendering, no visibility).
+
+Receivers are a fixed sample of the lit texels (position, normal facing the sun). Each light
+gives a receiver the irradiance of a point emitter of flux Phi with a profile:
+    E = Phi / pi * profile(cos_e) * cos_r / (d^2 + r^2 + t^2)
+where r is the light's own radius (0 for a plain spot) and t the texel size, which keeps the
+near field finite the way a texel-sized emitter does. The reference is what a one-light-per-
+texel bake emits: a plain spot one texel off each texel. A cluster's difference vector is
+its light's irradiance at every receiver minus its texels' (a hash-chosen sample of at most
+SAMPLES_PER_CLUSTER texels carrying the cluster's flux); the estimated error is
+    sum_r |sum_c diff_c(r)| / sum_r E_reference(r),
+the relative L1 of the whole bake at the receivers, comparable with the harness's figure
+without its shadows. Everything depends on the texels as a set (hash order, not input
+order), so shuffling the RSM changes it only by float rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import light_models
+
+RECEIVERS = 512
+SAMPLES_PER_CLUSTER = 64
+REFERENCE_SAMPLES = 65536
+_CHUNK_ELEMENTS = 4_000_000  # rows x receivers per kernel call: bounds the work arrays
+
+
+def position_hash(positions_m: np.ndarray) -> np.ndarray:
+    """(n,) uint64 pseudo-random key from each position's float64 bits: an order-independent
+    way to pick samples."""
+    bits = np.ascontiguousarray(positions_m, dtype=np.float64).view(np.uint64)
+    with np.errstate(over="ignore"):
+        key = (bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)) ^ (bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F))
+        key ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
+        key ^= key >> np.uint64(31)
+        key *= np.uint64(0xBF58476D1CE4E5B9)
+        key ^= key >> np.uint64(29)
+    return key
+
+
+def receivers(positions_m: np.ndarray, normals: np.ndarray, key: np.ndarray,
+              count: int = RECEIVERS) -> tuple[np.ndarray, np.ndarray]:
+    """Receiver positions (m, 3) m and normals (m, 3): the `count` texels of smallest key."""
+    chosen = np.argsort(key, kind="stable")[:count]
+    return positions_m[chosen], normals[chosen]
+
+
+def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
+               radius2_m2: np.ndarray, disk: np.ndarray, receiver_m: np.ndarray,
+               receiver_normal: np.ndarray, texel_size_m: float) -> np.ndarray:
+    """Irradiance (s, m) W/m² at m receivers from s lights.
+
+    light_m, direction : (s, 3) position m and unit axis; flux_w : (s,) W (one channel or a
+    sum); radius2_m2 : (s,) the light's radius squared; disk : (s,) bool, Lambertian profile
+    (else the spot's 3c^2 - 2c^3). receiver_m, receiver_normal : (m, 3).
+    """
+    v = receiver_m[None, :, :] - light_m[:, None, :]            # (s, m, 3)
+    d2 = np.einsum("smk,smk->sm", v, v)
+    inv = 1.0 / np.sqrt(np.maximum(d2, 1e-30))
+    cos_e = np.einsum("smk,sk->sm", v, direction) * inv
+    cos_r = -np.einsum("smk,mk->sm", v, receiver_normal) * inv
+    c = np.clip(cos_e, 0.0, 1.0)
+    shape = np.where(disk[:, None], c, c * c * (3.0 - 2.0 * c))
+    return (flux_w[:, None] / np.pi) * shape * np.clip(cos_r, 0.0, None) / (
+        d2 + radius2_m2[:, None] + texel_size_m ** 2)
+
+
+def _chunked_irradiance(light_m, direction, flux_w, radius2, disk, rx_m, rx_n, texel_size_m):
+    rows = max(1, _CHUNK_ELEMENTS // max(len(rx_m), 1))
+    out = np.empty((len(light_m), len(rx_m)))
+    for start in range(0, len(light_m), rows):
+        part = slice(start, start + rows)
+        out[part] = irradiance(light_m[part], direction[part], flux_w[part], radius2[part],
+                               disk[part], rx_m, rx_n, texel_size_m)
+    return out
+
+
+def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_size_m,
+                         samples: int = REFERENCE_SAMPLES) -> np.ndarray:
+    """One light per texel (plain spots one texel off) at the receivers (m,) W/m², from at
+    most `samples` hash-chosen texels carrying the whole flux. flux_w : (n,) W."""
+    chosen = np.argsort(key, kind="stable")[:samples]
+    scale = flux_w.sum() / max(flux_w[chosen].sum(), 1e-300)
+    n = len(chosen)
+    return _chunked_irradiance(positions_m[chosen] + normals[chosen] * texel_size_m,
+                               normals[chosen], flux_w[chosen] * scale, np.zeros(n),
+                               np.zeros(n, bool), rx_m, rx_n, texel_size_m).sum(axis=0)
+
+
+def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.ndarray,
+                        direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
+                        model: str, area_m2: np.ndarray, texel_size_m: float) -> np.ndarray:
+    """Difference vectors (k, m) W/m²: cluster light minus its texels at the receivers.
+
+    members : texel indices grouped by cluster, each group in ascending key order;
+    starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
+    position (on its surface, before the model's offset) and axis; area_m2 : (k,).
+    flux_w : (n,) W per texel (channel sum).
+    """
+    k = len(starts)
+    counts = np.diff(np.append(starts, len(members)))
+    group = np.repeat(np.arange(k), counts)
+    within = np.arange(len(members)) - np.repeat(starts, counts)
+    sampled = within < SAMPLES_PER_CLUSTER
+    s_members, s_group = members[sampled], group[sampled]
+    cluster_flux = np.bincount(group, weights=flux_w[members], minlength=k)
+    sample_flux = np.bincount(s_group, weights=flux_w[s_members], minlength=k)
+    scale = cluster_flux / np.where(sample_flux > 0, sample_flux, 1.0)
+    offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
+    radius_m = size_m / 2.0 if model == "DISK" else size_m
+    is_disk = model == "DISK"
+    # Rows: every cluster's light (+), then every sampled texel's own spot (-).
+    rows_m = np.vstack([light_m + direction * offset_m[:, None],
+                        positions_m[s_members] + normals[s_members] * texel_size_m])
+    rows_dir = np.vstack([direction, normals[s_members]])
+    rows_flux = np.concatenate([cluster_flux, -flux_w[s_members] * scale[s_group]])
+    rows_r2 = np.concatenate([radius_m ** 2, np.zeros(len(s_members))])
+    rows_disk = np.concatenate([np.full(k, is_disk), np.zeros(len(s_members), bool)])
+    energy = _chunked_irradiance(rows_m, rows_dir, rows_flux, rows_r2, rows_disk, rx_m, rx_n,
+                                 texel_size_m)
+    # Every group has at least one sample, and groups are contiguous and ascending.
+    sample_starts = np.flatnonzero(np.diff(s_group, prepend=-1))
+    return energy[:k] + np.add.reduceat(energy[k:], sample_starts, axis=0)
+
+
+def relative_error(total_difference: np.ndarray, reference: np.ndarray) -> float:
+    """sum |difference| / sum reference over the receivers (0 when nothing is lit there)."""
+    denominator = float(reference.sum())
+    return float(np.abs(total_difference).sum() / denominator) if denominator > 0 else 0.0

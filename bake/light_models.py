@@ -1,0 +1,82 @@
+"""How a cluster of texels becomes one Blender light: its type, power, size and offset.
+
+No bpy here. Three models (blender-facts.md, "Light units"):
+  * SPOT: 180 deg spot, blend 1, radius 0, power 4 x flux, one texel off the surface (the
+    thesis's reflective spotlight; glTF KHR_lights_punctual takes it as it is);
+  * SOFT_SPOT: the same spot with the radius of a disk of the cluster's area and that radius
+    (at least one texel) off the surface, so that its own surface does not shadow it and the
+    near field stays finite (on axis E = P / (4 pi (d^2 + r^2)));
+  * DISK: a disk area light of the cluster's area, power = flux: an exact Lambertian emitter
+    of the cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a small
+    fraction of a texel off the surface.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .units import SPOT_180_POWER_PER_FLUX, spot_power_and_color
+
+LIGHT_MODELS = ("SPOT", "SOFT_SPOT", "DISK")
+
+POWER_PER_FLUX = {"SPOT": SPOT_180_POWER_PER_FLUX, "AREA": 1.0}
+"""Blender power (W) per watt of emitted flux by light type: a 180 deg / blend-1 spot emits a
+quarter of its power; an area light of spread 180 deg emits its power."""
+
+DISK_OFFSET_TEXELS = 0.05
+"""A disk sits this many texels off its surface: enough to clear it in float32 at 20 km
+(texels of 0.1 m: 5 mm against 2 mm steps), close enough to light its contacts."""
+
+
+def blender_type(model: str) -> str:
+    """The Blender light type ('SPOT' or 'AREA') of a model."""
+    check(model)
+    return "AREA" if model == "DISK" else "SPOT"
+
+
+def check(model: str) -> str:
+    if model not in LIGHT_MODELS:
+        raise ValueError(f"unknown light model {model!r}: use {', '.join(LIGHT_MODELS)}")
+    return model
+
+
+def disk_radius_m(area_m2: np.ndarray) -> np.ndarray:
+    """Radius (k,) m of a disk of the clusters' surface area (k,) m²."""
+    return np.sqrt(np.maximum(np.asarray(area_m2, dtype=np.float64), 0.0) / np.pi)
+
+
+def power_and_color(model: str, flux_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Blender power (k,) W and colour (k, 3) (max channel 1) emitting flux_w (k, 3) W.
+
+    A light without flux gets power 0 and colour (1, 1, 1)."""
+    spot_power_w, color = spot_power_and_color(flux_w)
+    scale = POWER_PER_FLUX[blender_type(model)] / SPOT_180_POWER_PER_FLUX
+    return spot_power_w * scale, color
+
+
+def flux_of(light_type: str, power_w: np.ndarray, color: np.ndarray) -> np.ndarray:
+    """Emitted flux (k, 3) W of Blender lights of one type ('SPOT' or 'AREA'), power (k,) W."""
+    return (np.asarray(color, dtype=np.float64)
+            * (np.asarray(power_w, dtype=np.float64)[:, None] / POWER_PER_FLUX[light_type]))
+
+
+def geometry(model: str, area_m2: np.ndarray, texel_size_m: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Per light: (offset along its normal (k,) m, Blender size (k,) m).
+
+    Size is the spot's radius (shadow_soft_size) for spots and the disk's diameter for DISK.
+    """
+    area_m2 = np.asarray(area_m2, dtype=np.float64)
+    check(model)
+    if model == "SPOT":
+        return np.full(len(area_m2), texel_size_m), np.zeros(len(area_m2))
+    radius = disk_radius_m(area_m2)
+    if model == "SOFT_SPOT":
+        return np.maximum(radius, texel_size_m), radius
+    return np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m), 2.0 * radius
+
+
+def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:
+    """Intensity relative to on-axis at cos_theta (any shape), 0 behind the light."""
+    c = np.clip(cos_theta, 0.0, 1.0)
+    return c if model == "DISK" else c * c * (3.0 - 2.0 * c)

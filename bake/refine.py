@@ -1,0 +1,252 @@
+"""Error-driven clustering: spend a light budget where the estimated error is largest.
+
+Pure NumPy, no bpy. Start from one cluster per dominant normal axis (six at most) and, round
+by round, split the clusters whose estimated error against one light per texel
+(estimate.py) is largest, until the budget is spent or the estimated error reaches a target.
+A split cuts a cluster in two across the principal axis of its texels' (position, normal)
+spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
+texel nearest the cluster's mean, so it lies on a lit surface (never inside geometry, as a
+mean can) and the light model's offset takes it off that surface.
+
+Everything is computed from the texels as a set: groups are ordered by a hash of each
+texel's position (estimate.position_hash), ties broken by it, and the final labels numbered
+by it, so a shuffled RSM gives the same lights up to float rounding. Flux is exact: a light
+carries the sum of its texels' flux (clustering.aggregate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from . import estimate
+from .clustering import AggregateLights, aggregate
+
+SPLIT_SHARE = 0.25
+"""At most this share of the lights split in one round: the errors are re-estimated between
+rounds, so the budget goes where the error still is."""
+
+DEFAULT_BUDGET_SHARE = 0.02
+"""Without a light budget, the adaptive mode spends 2% of the texel count (issue #4's goal)."""
+
+_ESTIMATE_MAX_CLUSTERS = 20000
+
+
+def default_budget(texel_count: int) -> int:
+    return max(1, int(np.ceil(DEFAULT_BUDGET_SHARE * texel_count)))
+
+
+class _Texels:
+    """The texels with what every step needs: scalar flux (n,) W, hash keys (n,)."""
+
+    def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m):
+        self.positions_m = np.asarray(positions_m, dtype=np.float64)
+        self.normals = np.asarray(normals, dtype=np.float64)
+        self.flux_w = np.asarray(flux_w, dtype=np.float64)
+        self.area_m2 = np.asarray(area_m2, dtype=np.float64)
+        self.scalar_flux_w = self.flux_w.sum(axis=1)
+        self.texel_size_m = float(texel_size_m)
+        self.key = estimate.position_hash(self.positions_m)
+        self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals, self.key)
+        self.reference = estimate.reference_irradiance(
+            self.positions_m, self.normals, self.scalar_flux_w, self.key, self.rx_m, self.rx_n,
+            self.texel_size_m)
+
+    def groups(self, labels: np.ndarray, ids: np.ndarray | None = None):
+        """(members, starts, group ids): the texels of clusters `ids` (all if None), grouped
+        by label ascending, each group in ascending key order."""
+        members = (np.arange(len(labels)) if ids is None
+                   else np.flatnonzero(np.isin(labels, ids)))
+        members = members[np.lexsort((self.key[members], labels[members]))]
+        starts = np.flatnonzero(np.diff(labels[members], prepend=-1))
+        return members, starts, labels[members[starts]]
+
+    def anchors(self, members: np.ndarray, starts: np.ndarray):
+        """Per group: (the texel nearest the group's mean position, unit normal sum)."""
+        counts = np.diff(np.append(starts, len(members)))
+        group = np.repeat(np.arange(len(starts)), counts)
+        mean = np.add.reduceat(self.positions_m[members], starts, axis=0) / counts[:, None]
+        normal = np.add.reduceat(self.normals[members], starts, axis=0)
+        length = np.linalg.norm(normal, axis=1, keepdims=True)
+        normal = np.where(length > 1e-12, normal / np.where(length > 1e-12, length, 1.0),
+                          self.normals[members[starts]])
+        offset = self.positions_m[members] - mean[group]
+        # Distances rounded to 1e-6 texel² so float rounding cannot reorder equal ones; the
+        # key breaks the ties of a symmetric cluster.
+        rounded = np.round(np.einsum("ij,ij->i", offset, offset)
+                           / self.texel_size_m ** 2 * 1e6)
+        nearest = np.lexsort((self.key[members], rounded, group))[starts]
+        return members[nearest], normal
+
+    def differences(self, members, starts, model: str) -> np.ndarray:
+        anchor, normal = self.anchors(members, starts)
+        area = np.add.reduceat(self.area_m2[members], starts)
+        return estimate.cluster_differences(
+            members, starts, self.positions_m[anchor], normal, self.positions_m, self.normals,
+            self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area, self.texel_size_m)
+
+
+def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
+    """One cluster per dominant normal axis and sign (six at most), or one if budget < 6."""
+    if budget < 6:
+        return np.zeros(len(normals), dtype=np.int64)
+    axis = np.argmax(np.abs(normals), axis=1)
+    bucket = 2 * axis + (normals[np.arange(len(normals)), axis] < 0.0)
+    used, labels = np.unique(bucket, return_inverse=True)
+    return labels.astype(np.int64)
+
+
+def _split(texels: _Texels, group: np.ndarray) -> np.ndarray | None:
+    """Boolean (len(group),) side of each texel (True leaves), or None if it cannot split.
+    group : texel indices in ascending key order."""
+    positions, normals = texels.positions_m[group], texels.normals[group]
+    weight = texels.scalar_flux_w[group]
+    if not weight.sum() > 0.0:
+        weight = np.ones(len(group))
+    weight = weight / weight.sum()
+    centred = positions - weight @ positions
+    spread = np.sqrt(max(float(weight @ np.einsum("ij,ij->i", centred, centred)), 1e-30))
+    # A normal difference of one radian weighs like one spread of position.
+    features = np.hstack([centred, (normals - weight @ normals) * spread])
+    covariance = (features * weight[:, None]).T @ features
+    _, vectors = np.linalg.eigh(covariance)
+    side = features @ vectors[:, -1] > 0.0
+    if side.all() or not side.any():
+        return None
+    # The part holding the smallest key keeps the cluster's number: independent of the
+    # eigenvector's sign.
+    return side != side[0]
+
+
+def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                         area_m2: np.ndarray, texel_size_m: float, budget: int,
+                         error_target: float = 0.0, model: str = "SPOT"):
+    """Generator: yields the fraction done, returns (labels (n,) int64, estimated error).
+
+    positions_m (n, 3) m, normals (n, 3) unit, flux_w (n, 3) W, area_m2 (n,) m² as in
+    clustering.cluster; texel_size_m : the RSM's texel edge, m; budget >= 1 lights;
+    error_target : stop splitting once the estimated error (a fraction) is at most this;
+    0 spends the whole budget. model : the light model the estimate assumes.
+    """
+    if budget < 1:
+        raise ValueError(f"light budget must be at least 1, got {budget}")
+    n = len(positions_m)
+    if n == 0:
+        return np.empty(0, dtype=np.int64), 0.0
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m)
+    labels = _initial_labels(texels.normals, budget)
+    k = int(labels.max()) + 1
+    capacity = max(budget, k)
+    diffs = np.zeros((capacity, len(texels.rx_m)))
+    priority = np.zeros(capacity)
+    first_key = np.zeros(capacity, dtype=np.uint64)
+    splittable = np.ones(capacity, dtype=bool)
+
+    def evaluate(ids):
+        members, starts, found = texels.groups(labels, ids)
+        diffs[found] = texels.differences(members, starts, model)
+        priority[found] = np.abs(diffs[found]).sum(axis=1)
+        first_key[found] = texels.key[members[starts]]
+        splittable[found] = np.diff(np.append(starts, len(members))) > 1
+
+    evaluate(None)
+    total = diffs[:k].sum(axis=0)
+    error = estimate.relative_error(total, texels.reference)
+    while k < budget and not (error_target > 0.0 and error <= error_target):
+        yield k / budget
+        candidates = np.flatnonzero(splittable[:k] & (priority[:k] > 0.0))
+        if len(candidates) == 0:
+            break
+        take = min(budget - k, max(1, int(SPLIT_SHARE * k)))
+        ranked = candidates[np.lexsort((first_key[candidates], -priority[candidates]))][:take]
+        members, starts, found = texels.groups(labels, ranked)
+        ends = np.append(starts[1:], len(members))
+        changed = []
+        for start, end, cluster in zip(starts, ends, found):
+            side = _split(texels, members[start:end])
+            if side is None:
+                splittable[cluster] = False
+                continue
+            labels[members[start:end][side]] = k
+            changed += [cluster, k]
+            k += 1
+        if not changed:
+            continue
+        changed = np.array(changed)
+        parents = changed[0::2]
+        total -= diffs[parents].sum(axis=0)
+        evaluate(changed)
+        total += diffs[changed].sum(axis=0)
+        error = estimate.relative_error(total, texels.reference)
+    # Number the lights by their smallest key: the same lights get the same numbers
+    # whatever the texels' order.
+    order = np.argsort(first_key[:k], kind="stable")
+    rank = np.empty(k, dtype=np.int64)
+    rank[order] = np.arange(k)
+    return rank[labels], error
+
+
+def anchored(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
+             texel_size_m: float) -> AggregateLights:
+    """The same lights, each at its cluster's texel nearest the cluster's mean; radius_m
+    measured from there. positions_m, normals : (n, 3) of the texels lights.labels index."""
+    texels = _Anchoring(positions_m, texel_size_m)
+    members, starts, found = texels.groups(lights.labels)
+    anchor, _ = _Texels.anchors(texels, members, starts)
+    position = np.empty_like(lights.positions_m)
+    position[found] = positions_m[anchor]
+    offset = positions_m - position[lights.labels]
+    radius = np.zeros(lights.count)
+    np.maximum.at(radius, lights.labels, np.sqrt(np.einsum("ij,ij->i", offset, offset)))
+    return replace(lights, positions_m=position, radius_m=radius)
+
+
+class _Anchoring(_Texels):
+    """The part of _Texels that anchoring needs (no receivers)."""
+
+    def __init__(self, positions_m, texel_size_m):  # noqa: D107 - no estimate needed
+        self.positions_m = np.asarray(positions_m, dtype=np.float64)
+        self.normals = np.zeros_like(self.positions_m)
+        self.texel_size_m = float(texel_size_m)
+        self.key = estimate.position_hash(self.positions_m)
+
+
+def adaptive_lights(positions_m, normals, flux_w, area_m2, texel_size_m: float, budget: int,
+                    error_target: float = 0.0, model: str = "SPOT"):
+    """(AggregateLights anchored on their texels, estimated error); see adaptive_label_steps."""
+    from .clustering import drain
+    labels, error = drain(adaptive_label_steps(positions_m, normals, flux_w, area_m2,
+                                               texel_size_m, budget, error_target, model), None)
+    lights = aggregate(labels, positions_m, normals, flux_w, area_m2)
+    return anchored(lights, positions_m, normals, texel_size_m), error
+
+
+def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
+                    texel_size_m: float, model: str = "SPOT") -> float:
+    """Estimated error (fraction) of emitted lights against one light per texel.
+
+    lights : the bake's lights over these texels (labels index them), positions where the
+    light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
+    subset of them is compared with its share of the reference.
+    """
+    if lights.count == 0:
+        return 0.0
+    if model == "SPOT" and lights.count == len(positions_m):
+        return 0.0  # one plain spot per texel is the reference itself
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m)
+    labels = lights.labels
+    ids = None
+    share = 1.0
+    if lights.count > _ESTIMATE_MAX_CLUSTERS:
+        members, starts, found = texels.groups(labels)
+        pick = np.argsort(texels.key[members[starts]], kind="stable")[:_ESTIMATE_MAX_CLUSTERS]
+        ids = found[pick]
+        share = float(lights.flux_w[ids].sum() / max(lights.flux_w.sum(), 1e-300))
+    members, starts, found = texels.groups(labels, ids)
+    light_m = lights.positions_m[found]
+    diffs = estimate.cluster_differences(
+        members, starts, light_m, lights.directions[found], texels.positions_m,
+        texels.normals, texels.scalar_flux_w, texels.key, texels.rx_m, texels.rx_n, model,
+        lights.area_m2[found], texels.texel_size_m)
+    return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)

@@ -1,0 +1,105 @@
+"""Adaptive mode, light models and the self-estimate through real Blender, on the Cornell box
+(CC BY 3.0, Williams College; see demo/cornell_box/copyright.txt)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from indirect_spotlights import cli
+from indirect_spotlights.bake import emit
+from indirect_spotlights.bake.errors import BakeError
+from indirect_spotlights.bake.pipeline import BakeSettings, bake
+from indirect_spotlights.demo import cornell_box
+
+
+@pytest.fixture
+def cornell(addon):
+    scene = cornell_box.build()
+    bpy.context.view_layer.update()
+    return scene
+
+
+def _lights(scene):
+    return sorted(emit.generated_lights(scene), key=lambda ob: ob.name)
+
+
+def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
+    report = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive"))
+    budget = math.ceil(0.02 * report.texels)
+    assert 0.5 * budget <= report.lights <= budget
+    assert report.flux_relative_error < 1e-5
+    assert 0.0 < report.estimated_error < 0.2
+    assert "estimated error against one light per texel" in report.summary()
+    first = [tuple(ob.location) for ob in _lights(cornell)]
+    again = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive"))
+    assert again.lights == report.lights and again.estimated_error == report.estimated_error
+    assert [tuple(ob.location) for ob in _lights(cornell)] == first
+    # The thesis's clusters at the same resolution are estimated far worse.
+    thesis = bake(bpy.context, BakeSettings(resolution=64))
+    assert thesis.estimated_error > 2.0 * report.estimated_error
+    cornell.indirect_spotlights.store_report(report)
+    assert cornell.indirect_spotlights.last_estimated_error == pytest.approx(
+        report.estimated_error, rel=1e-6)
+
+
+def test_disk_model_emits_area_lights_of_power_flux_and_switches_back(cornell):
+    report = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=20,
+                                            light_model="DISK"))
+    disks = _lights(cornell)
+    assert report.lights == len(disks) == 20
+    for ob in disks:
+        tag = ob.indirect_spotlight
+        assert ob.data.type == "AREA" and ob.data.shape == "DISK"
+        assert ob.data.energy == pytest.approx(max(tag.flux_w), rel=1e-6)
+        assert ob.data.size == pytest.approx(2.0 * math.sqrt(tag.area_m2 / math.pi), rel=1e-5)
+    np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
+    # Bounce intensity re-powers disks by their own units.
+    cornell.indirect_spotlights.bounce_intensity = 2.0
+    ob = disks[0]
+    assert ob.data.energy == pytest.approx(2.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
+    cornell.indirect_spotlights.bounce_intensity = 1.0
+    # A spot re-bake turns the same light objects back into 180-degree spots.
+    bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=20))
+    spots = _lights(cornell)
+    assert [ob.name for ob in spots] == [ob.name for ob in disks]
+    for ob in spots:
+        assert ob.data.type == "SPOT" and ob.data.spot_size == pytest.approx(math.pi)
+        assert ob.data.energy == pytest.approx(4.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
+
+
+def test_soft_spot_has_the_cluster_radius_and_sits_that_far_off(cornell):
+    bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=12,
+                                   light_model="SOFT_SPOT"))
+    for ob in _lights(cornell):
+        radius = math.sqrt(ob.indirect_spotlight.area_m2 / math.pi)
+        assert ob.data.type == "SPOT"
+        assert ob.data.shadow_soft_size == pytest.approx(radius, rel=1e-5)
+
+
+def test_bad_model_and_target_are_refused(cornell):
+    with pytest.raises(BakeError, match="unknown light model"):
+        bake(bpy.context, BakeSettings(light_model="CONE"))
+    with pytest.raises(BakeError, match="error target"):
+        bake(bpy.context, BakeSettings(mode="adaptive", error_target=1.5))
+    assert not emit.generated_lights(cornell)
+
+
+def test_command_line_adaptive_disk_bake_reports_its_estimate(cornell, tmp_path, capsys):
+    path = str(tmp_path / "cornell.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    output, report = str(tmp_path / "baked.blend"), str(tmp_path / "report.json")
+    code = cli.execute_cli(["bake", "--output", output, "--json", report, "--resolution", "64",
+                            "--mode", "adaptive", "--light-model", "disk",
+                            "--error-target", "0.15"])
+    assert code == 0
+    assert "estimated error against one light per texel" in capsys.readouterr().err
+    with open(report, encoding="utf-8") as stream:
+        data = json.load(stream)
+    assert data["settings"]["light_model"] == "DISK" and data["settings"]["mode"] == "adaptive"
+    assert 0.0 < data["estimated_error"] and "estimated_error" in data["suns"][0]
+    assert cli.execute_cli(["bake", "--output", output, "--light-model", "cone"]) != 0

@@ -1,0 +1,111 @@
+"""Error-driven clustering, light models and the error estimate, without Blender."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from indirect_spotlights.bake import estimate, light_models, refine
+from indirect_spotlights.bake.clustering import aggregate
+
+
+def _room(texel_m=0.05):
+    """A 3 x 3 m floor lit white and a 3 x 1.5 m red wall standing on it: (p, n, flux, area)."""
+    g = np.arange(0.0, 3.0, texel_m) + texel_m / 2
+    x, y = np.meshgrid(g, g)
+    floor = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    x, z = np.meshgrid(g, g[: len(g) // 2])
+    wall = np.c_[x.ravel(), np.full(x.size, 3.0), z.ravel()]
+    positions = np.vstack([floor, wall])
+    normals = np.vstack([np.tile([0.0, 0.0, 1.0], (len(floor), 1)),
+                         np.tile([0.0, -1.0, 0.0], (len(wall), 1))])
+    flux = np.vstack([np.full((len(floor), 3), 0.01), np.tile([0.01, 0.002, 0.002], (len(wall), 1))])
+    return positions, normals, flux, np.full(len(positions), texel_m ** 2), texel_m
+
+
+def test_budget_is_kept_and_flux_is_exact_per_light():
+    p, n, f, a, t = _room()
+    budget = int(0.02 * len(p))
+    lights, error = refine.adaptive_lights(p, n, f, a, t, budget)
+    assert lights.count == budget
+    sums = np.zeros((lights.count, 3))
+    np.add.at(sums, lights.labels, f)
+    np.testing.assert_allclose(lights.flux_w, sums, rtol=1e-12)
+    np.testing.assert_allclose(lights.flux_w.sum(axis=0), f.sum(axis=0), rtol=1e-12)
+    # Every light sits on one of its own texels: on a lit surface, never inside geometry.
+    for row in range(lights.count):
+        own = p[lights.labels == row]
+        assert np.min(np.linalg.norm(own - lights.positions_m[row], axis=1)) == 0.0
+    assert 0.0 < error < 0.05
+
+
+def test_more_lights_lower_the_estimate_and_a_target_stops_early():
+    p, n, f, a, t = _room()
+    errors = [refine.adaptive_lights(p, n, f, a, t, budget)[1] for budget in (6, 24, 96)]
+    assert errors[0] > errors[1] > errors[2]
+    lights, error = refine.adaptive_lights(p, n, f, a, t, 500, error_target=0.1)
+    assert error <= 0.1 and lights.count < 96
+
+
+def test_deterministic_and_shuffle_stable():
+    p, n, f, a, t = _room()
+    first, error = refine.adaptive_lights(p, n, f, a, t, 60)
+    again, error_again = refine.adaptive_lights(p, n, f, a, t, 60)
+    np.testing.assert_array_equal(first.labels, again.labels)
+    assert error == error_again
+    shuffle = np.random.default_rng(7).permutation(len(p))
+    moved, error_moved = refine.adaptive_lights(p[shuffle], n[shuffle], f[shuffle], a[shuffle], t, 60)
+    # The same lights in the same order (numbered by their texels, not by input order); only
+    # float summation order differs.
+    np.testing.assert_allclose(moved.positions_m, first.positions_m, atol=1e-12)
+    np.testing.assert_allclose(moved.flux_w, first.flux_w, rtol=1e-12)
+    np.testing.assert_array_equal(moved.labels, first.labels[shuffle])
+    assert error_moved == pytest.approx(error, rel=1e-9)
+
+
+def test_estimate_is_zero_per_texel_and_large_for_one_light():
+    p, n, f, a, t = _room()
+    per_texel = aggregate(np.arange(len(p)), p, n, f, a)
+    assert refine.estimated_error(per_texel, p, n, f, a, t) == pytest.approx(0.0, abs=1e-12)
+    one = aggregate(np.zeros(len(p), dtype=np.int64), p, n, f, a)
+    assert refine.estimated_error(one, p, n, f, a, t) > 0.5
+
+
+def test_irradiance_on_axis_by_hand():
+    # A Lambertian point of flux 2 W at 3 m straight above a receiver facing it, radius 0.5 m,
+    # texel 0.1 m: E = Phi / pi / (d^2 + r^2 + t^2).
+    e = estimate.irradiance(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.array([2.0]),
+                            np.array([0.25]), np.array([True]), np.array([[0.0, 0.0, 3.0]]),
+                            np.array([[0.0, 0.0, -1.0]]), 0.1)
+    assert e[0, 0] == pytest.approx(2.0 / np.pi / (9.0 + 0.25 + 0.01))
+    # At 60 degrees off axis the spot's profile 3c^2 - 2c^3 gives 0.5, the disk's c 0.5 too;
+    # at cos 0.25 the spot gives 0.15625 against the disk's 0.25.
+    assert light_models.profile("SPOT", np.array(0.25)) == pytest.approx(0.15625)
+    assert light_models.profile("DISK", np.array(0.25)) == pytest.approx(0.25)
+
+
+def test_light_models_power_size_and_offset():
+    flux = np.array([[2.0, 1.0, 0.5], [0.0, 0.0, 0.0]])
+    for model, per_flux in (("SPOT", 4.0), ("SOFT_SPOT", 4.0), ("DISK", 1.0)):
+        power, color = light_models.power_and_color(model, flux)
+        np.testing.assert_allclose(power, [per_flux * 2.0, 0.0])
+        back = light_models.flux_of(light_models.blender_type(model), power, color)
+        np.testing.assert_allclose(back, flux)
+    area = np.array([np.pi, 1e-4])  # radius 1 m and 5.6 mm
+    offset, size = light_models.geometry("SPOT", area, 0.1)
+    np.testing.assert_allclose(offset, 0.1)
+    np.testing.assert_allclose(size, 0.0)
+    offset, size = light_models.geometry("SOFT_SPOT", area, 0.1)
+    np.testing.assert_allclose(offset, [1.0, 0.1])
+    np.testing.assert_allclose(size, [1.0, np.sqrt(1e-4 / np.pi)])
+    offset, size = light_models.geometry("DISK", area, 0.1)
+    np.testing.assert_allclose(offset, 0.005)
+    np.testing.assert_allclose(size, [2.0, 2.0 * np.sqrt(1e-4 / np.pi)])
+    with pytest.raises(ValueError, match="unknown light model"):
+        light_models.geometry("CONE", area, 0.1)
+
+
+def test_bad_budget_is_refused():
+    p, n, f, a, t = _room()
+    with pytest.raises(ValueError, match="at least 1"):
+        refine.adaptive_lights(p, n, f, a, t, 0)
