@@ -20,7 +20,11 @@ import numpy as np
 
 from . import light_models
 
-RECEIVERS = 512
+RECEIVERS = 1024
+"""Receivers that steer the adaptive splits (more: better splits, proportionally slower:
+on the Cornell box at RSM 256, 512 / 2048 gave 3.9% / 2.9% held-out estimate)."""
+HELD_OUT_RECEIVERS = 2048
+"""Receivers of the reported estimate, disjoint from those that steered."""
 SAMPLES_PER_CLUSTER = 64
 REFERENCE_SAMPLES = 65536
 _CHUNK_ELEMENTS = 4_000_000  # rows x receivers per kernel call: bounds the work arrays
@@ -40,9 +44,15 @@ def position_hash(positions_m: np.ndarray) -> np.ndarray:
 
 
 def receivers(positions_m: np.ndarray, normals: np.ndarray, key: np.ndarray,
-              count: int = RECEIVERS) -> tuple[np.ndarray, np.ndarray]:
-    """Receiver positions (m, 3) m and normals (m, 3): the `count` texels of smallest key."""
-    chosen = np.argsort(key, kind="stable")[:count]
+              count: int | None = None, held_out: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Receiver positions (m, 3) m and normals (m, 3): the `count` texels of smallest key,
+    or with held_out those of largest key: a disjoint set (for count <= n/2) that reports the
+    error of lights which the first set steered, so the figure is not fitted to its own
+    receivers."""
+    if count is None:
+        count = HELD_OUT_RECEIVERS if held_out else RECEIVERS
+    ranked = np.argsort(key, kind="stable")
+    chosen = ranked[::-1][:count] if held_out else ranked[:count]
     return positions_m[chosen], normals[chosen]
 
 
@@ -108,7 +118,7 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     sample_flux = np.bincount(s_group, weights=flux_w[s_members], minlength=k)
     scale = cluster_flux / np.where(sample_flux > 0, sample_flux, 1.0)
     offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
-    radius_m = size_m / 2.0 if model == "DISK" else size_m
+    radius_m = size_m / 2.0 if model == "DISK" else size_m  # a spot's size is its radius
     is_disk = model == "DISK"
     # Rows: every cluster's light (+), then every sampled texel's own spot (-).
     rows_m = np.vstack([light_m + direction * offset_m[:, None],

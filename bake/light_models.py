@@ -1,14 +1,14 @@
 """How a cluster of texels becomes one Blender light: its type, power, size and offset.
 
-No bpy here. Three models (blender-facts.md, "Light units"):
+No bpy here. Two models (blender-facts.md, "Light units"):
   * SPOT: 180 deg spot, blend 1, radius 0, power 4 x flux, one texel off the surface (the
     thesis's reflective spotlight; glTF KHR_lights_punctual takes it as it is);
-  * SOFT_SPOT: the same spot with the radius of a disk of the cluster's area and that radius
-    (at least one texel) off the surface, so that its own surface does not shadow it and the
-    near field stays finite (on axis E = P / (4 pi (d^2 + r^2)));
   * DISK: a disk area light of the cluster's area, power = flux: an exact Lambertian emitter
     of the cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a small
     fraction of a texel off the surface.
+A third, the spot with the radius of the cluster's disk and that far off its surface, lost
+to both on every suite scene (README "Light models and error-driven clustering") and was
+removed.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from .units import SPOT_180_POWER_PER_FLUX, spot_power_and_color
 
-LIGHT_MODELS = ("SPOT", "SOFT_SPOT", "DISK")
+LIGHT_MODELS = ("SPOT", "DISK")
 
 POWER_PER_FLUX = {"SPOT": SPOT_180_POWER_PER_FLUX, "AREA": 1.0}
 """Blender power (W) per watt of emitted flux by light type: a 180 deg / blend-1 spot emits a
@@ -64,16 +64,14 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float
              ) -> tuple[np.ndarray, np.ndarray]:
     """Per light: (offset along its normal (k,) m, Blender size (k,) m).
 
-    Size is the spot's radius (shadow_soft_size) for spots and the disk's diameter for DISK.
+    Size is the spot's radius (shadow_soft_size, 0) for spots and the disk's diameter for DISK.
     """
     area_m2 = np.asarray(area_m2, dtype=np.float64)
     check(model)
     if model == "SPOT":
         return np.full(len(area_m2), texel_size_m), np.zeros(len(area_m2))
-    radius = disk_radius_m(area_m2)
-    if model == "SOFT_SPOT":
-        return np.maximum(radius, texel_size_m), radius
-    return np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m), 2.0 * radius
+    return (np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m),
+            2.0 * disk_radius_m(area_m2))
 
 
 def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:

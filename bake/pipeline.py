@@ -285,9 +285,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     created = emit.emit(scene, batches, keep_edits=keep_edits)
     seconds["emit"] = time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - started
-    return BakeReport(
+    report = BakeReport(
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
         flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
         settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
         kept_lights=len(protected),
         estimated_error=estimated_weighted / max(float(flux_texels.sum()), 1e-300))
+    if settings.mode == "adaptive":
+        report.decisions.append(refine.budget_decision(report).as_dict())
+    return report

@@ -22,6 +22,7 @@ import numpy as np
 
 from . import estimate
 from .clustering import AggregateLights, aggregate
+from .decisions import Decision
 
 SPLIT_SHARE = 0.25
 """At most this share of the lights split in one round: the errors are re-estimated between
@@ -40,7 +41,8 @@ def default_budget(texel_count: int) -> int:
 class _Texels:
     """The texels with what every step needs: scalar flux (n,) W, hash keys (n,)."""
 
-    def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m):
+    def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m,
+                 held_out: bool = False):
         self.positions_m = np.asarray(positions_m, dtype=np.float64)
         self.normals = np.asarray(normals, dtype=np.float64)
         self.flux_w = np.asarray(flux_w, dtype=np.float64)
@@ -48,7 +50,8 @@ class _Texels:
         self.scalar_flux_w = self.flux_w.sum(axis=1)
         self.texel_size_m = float(texel_size_m)
         self.key = estimate.position_hash(self.positions_m)
-        self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals, self.key)
+        self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals, self.key,
+                                                  held_out=held_out)
         self.reference = estimate.reference_irradiance(
             self.positions_m, self.normals, self.scalar_flux_w, self.key, self.rx_m, self.rx_n,
             self.texel_size_m)
@@ -122,7 +125,8 @@ def _split(texels: _Texels, group: np.ndarray) -> np.ndarray | None:
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
                          error_target: float = 0.0, model: str = "SPOT"):
-    """Generator: yields the fraction done, returns (labels (n,) int64, estimated error).
+    """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
+    the receivers that steered the splits; estimated_error reports on held-out ones).
 
     positions_m (n, 3) m, normals (n, 3) unit, flux_w (n, 3) W, area_m2 (n,) m² as in
     clustering.cluster; texel_size_m : the RSM's texel edge, m; budget >= 1 lights;
@@ -224,7 +228,8 @@ def adaptive_lights(positions_m, normals, flux_w, area_m2, texel_size_m: float, 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
                     texel_size_m: float, model: str = "SPOT") -> float:
-    """Estimated error (fraction) of emitted lights against one light per texel.
+    """Estimated error (fraction) of emitted lights against one light per texel, at the
+    held-out receivers (not those that steered the adaptive splits).
 
     lights : the bake's lights over these texels (labels index them), positions where the
     light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
@@ -234,7 +239,7 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         return 0.0
     if model == "SPOT" and lights.count == len(positions_m):
         return 0.0  # one plain spot per texel is the reference itself
-    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m)
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, held_out=True)
     labels = lights.labels
     ids = None
     share = 1.0
@@ -250,3 +255,19 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         texels.normals, texels.scalar_flux_w, texels.key, texels.rx_m, texels.rx_n, model,
         lights.area_m2[found], texels.texel_size_m)
     return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)
+
+
+def budget_decision(report) -> Decision:
+    """What an adaptive bake (pipeline.BakeReport) decided, for the panel, CLI and JSON."""
+    settings = report.settings
+    target = settings["error_target"]
+    budget = settings["light_budget"] or default_budget(report.texels)
+    return Decision(
+        effect="light budget",
+        decided=f"{report.lights} of at most {budget} lights, split where the estimated "
+                f"error was largest" + (f", stopping at {target:.0%}" if target else ""),
+        why=f"estimated error against one light per texel {report.estimated_error:.1%} "
+            "(NumPy, no shadows)",
+        figures={"light_budget": budget, "lights": report.lights,
+                 "estimated_error": report.estimated_error, "error_target": target,
+                 "light_model": settings["light_model"]})

@@ -85,8 +85,6 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     light_model: EnumProperty(
         name="Light Model",
         items=[("SPOT", "Spot", "180-degree spot one texel off the surface; glTF exports it"),
-               ("SOFT_SPOT", "Soft Spot", "Spot with the radius of the cluster's area, that "
-                                          "far off the surface"),
                ("DISK", "Disk", "Disk area light of the cluster's area: exact Lambertian; "
                                 "glTF has no area lights")],
         default="SPOT")

@@ -35,6 +35,8 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     assert report.flux_relative_error < 1e-5
     assert 0.0 < report.estimated_error < 0.2
     assert "estimated error against one light per texel" in report.summary()
+    assert [d["effect"] for d in report.decisions] == ["light budget"]
+    assert report.decisions[0]["figures"]["light_budget"] == budget
     first = [tuple(ob.location) for ob in _lights(cornell)]
     again = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive"))
     assert again.lights == report.lights and again.estimated_error == report.estimated_error
@@ -70,15 +72,6 @@ def test_disk_model_emits_area_lights_of_power_flux_and_switches_back(cornell):
     for ob in spots:
         assert ob.data.type == "SPOT" and ob.data.spot_size == pytest.approx(math.pi)
         assert ob.data.energy == pytest.approx(4.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
-
-
-def test_soft_spot_has_the_cluster_radius_and_sits_that_far_off(cornell):
-    bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=12,
-                                   light_model="SOFT_SPOT"))
-    for ob in _lights(cornell):
-        radius = math.sqrt(ob.indirect_spotlight.area_m2 / math.pi)
-        assert ob.data.type == "SPOT"
-        assert ob.data.shadow_soft_size == pytest.approx(radius, rel=1e-5)
 
 
 def test_bad_model_and_target_are_refused(cornell):

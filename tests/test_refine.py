@@ -86,7 +86,7 @@ def test_irradiance_on_axis_by_hand():
 
 def test_light_models_power_size_and_offset():
     flux = np.array([[2.0, 1.0, 0.5], [0.0, 0.0, 0.0]])
-    for model, per_flux in (("SPOT", 4.0), ("SOFT_SPOT", 4.0), ("DISK", 1.0)):
+    for model, per_flux in (("SPOT", 4.0), ("DISK", 1.0)):
         power, color = light_models.power_and_color(model, flux)
         np.testing.assert_allclose(power, [per_flux * 2.0, 0.0])
         back = light_models.flux_of(light_models.blender_type(model), power, color)
@@ -95,9 +95,6 @@ def test_light_models_power_size_and_offset():
     offset, size = light_models.geometry("SPOT", area, 0.1)
     np.testing.assert_allclose(offset, 0.1)
     np.testing.assert_allclose(size, 0.0)
-    offset, size = light_models.geometry("SOFT_SPOT", area, 0.1)
-    np.testing.assert_allclose(offset, [1.0, 0.1])
-    np.testing.assert_allclose(size, [1.0, np.sqrt(1e-4 / np.pi)])
     offset, size = light_models.geometry("DISK", area, 0.1)
     np.testing.assert_allclose(offset, 0.005)
     np.testing.assert_allclose(size, [2.0, 2.0 * np.sqrt(1e-4 / np.pi)])

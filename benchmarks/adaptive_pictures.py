@@ -1,0 +1,64 @@
+"""One picture of the suite: per scene a row of ground truth | thesis defaults | adaptive
+spots | adaptive disks, cut from the evaluations' side_by_side.png (truth | per texel (black
+when skipped) | baked, 4 px gaps).
+
+Run after the evaluations of README "Light models and error-driven clustering":
+    .venv/bin/python benchmarks/adaptive_pictures.py [--out docs/images/adaptive_suite.png]
+reading out/eval/<scene>_<thesis_spot|adaptive_spot|adaptive_disk>/side_by_side.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+from indirect_spotlights.bake import png  # noqa: E402
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+GAP = 4
+RUNS = ("thesis_spot", "adaptive_spot", "adaptive_disk")
+
+
+def panels(path):
+    """(truth, baked) (h, w, 3) uint8: the first and last of a side_by_side's three panels."""
+    with open(path, "rb") as stream:
+        pixels = png.decode_png(stream.read())
+    width = (pixels.shape[1] - 2 * GAP) // 3
+    return pixels[:, :width], pixels[:, 2 * (width + GAP):]
+
+
+def main(argv):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--scenes", default="cornell,interior,outdoor,samurai")
+    parser.add_argument("--out", default=os.path.join(REPO, "docs", "images", "adaptive_suite.png"))
+    args = parser.parse_args(argv)
+    rows = []
+    for scene in args.scenes.split(","):
+        cells = []
+        for run in RUNS:
+            truth, baked = panels(os.path.join(REPO, "out", "eval", f"{scene}_{run}",
+                                               "side_by_side.png"))
+            cells = cells or [truth]
+            cells.append(baked)
+        rows.append(cells)
+    height = max(cell.shape[0] for row in rows for cell in row)
+    width = max(sum(cell.shape[1] for cell in row) + GAP * (len(row) - 1) for row in rows)
+    canvas = np.full((len(rows) * (height + GAP) - GAP, width, 3), 255, dtype=np.uint8)
+    for number, row in enumerate(rows):
+        x = 0
+        for cell in row:
+            y = number * (height + GAP)
+            canvas[y:y + cell.shape[0], x:x + cell.shape[1]] = cell
+            x += cell.shape[1] + GAP
+    png.write_png(args.out, canvas)
+    print(f"wrote {args.out} ({canvas.shape[1]} x {canvas.shape[0]} px)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
