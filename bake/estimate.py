@@ -23,11 +23,11 @@ from . import light_models
 RECEIVERS = 1024
 """Receivers that steer the adaptive splits (more: better splits, proportionally slower:
 on the Cornell box at RSM 256, 512 / 2048 gave 3.9% / 2.9% held-out estimate)."""
-HELD_OUT_RECEIVERS = 2048
+HELD_OUT_RECEIVERS = 1024
 """Receivers of the reported estimate, disjoint from those that steered."""
 SAMPLES_PER_CLUSTER = 64
-REFERENCE_SAMPLES = 65536
-_CHUNK_ELEMENTS = 4_000_000  # rows x receivers per kernel call: bounds the work arrays
+REFERENCE_SAMPLES = 16384
+_CHUNK_ELEMENTS = 1_000_000  # rows x receivers per kernel call: bounds the work arrays
 
 
 def position_hash(positions_m: np.ndarray) -> np.ndarray:
@@ -65,15 +65,23 @@ def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
     sum); radius2_m2 : (s,) the light's radius squared; disk : (s,) bool, Lambertian profile
     (else the spot's 3c^2 - 2c^3). receiver_m, receiver_normal : (m, 3).
     """
-    v = receiver_m[None, :, :] - light_m[:, None, :]            # (s, m, 3)
-    d2 = np.einsum("smk,smk->sm", v, v)
+    # Dot products as matrix products (no (s, m, 3) array): d^2 = |q|^2 + |p|^2 - 2 p.q, and
+    # positions are level-local, so the expansion loses nothing that matters against t^2.
+    d2 = (np.einsum("ij,ij->i", light_m, light_m)[:, None]
+          + np.einsum("ij,ij->i", receiver_m, receiver_m)[None, :] - 2.0 * light_m @ receiver_m.T)
+    np.maximum(d2, 0.0, out=d2)
     inv = 1.0 / np.sqrt(np.maximum(d2, 1e-30))
-    cos_e = np.einsum("smk,sk->sm", v, direction) * inv
-    cos_r = -np.einsum("smk,mk->sm", v, receiver_normal) * inv
-    c = np.clip(cos_e, 0.0, 1.0)
+    c = direction @ receiver_m.T
+    c -= np.einsum("ij,ij->i", direction, light_m)[:, None]
+    c *= inv
+    np.clip(c, 0.0, 1.0, out=c)
+    cos_r = light_m @ receiver_normal.T
+    cos_r -= np.einsum("ij,ij->i", receiver_normal, receiver_m)[None, :]
+    cos_r *= inv
+    np.clip(cos_r, 0.0, None, out=cos_r)
     shape = np.where(disk[:, None], c, c * c * (3.0 - 2.0 * c))
-    return (flux_w[:, None] / np.pi) * shape * np.clip(cos_r, 0.0, None) / (
-        d2 + radius2_m2[:, None] + texel_size_m ** 2)
+    d2 += radius2_m2[:, None] + texel_size_m ** 2
+    return (flux_w[:, None] / np.pi) * shape * cos_r / d2
 
 
 def _chunked_irradiance(light_m, direction, flux_w, radius2, disk, rx_m, rx_n, texel_size_m):
