@@ -32,6 +32,9 @@ DEFAULT_BUDGET_SHARE = 0.02
 """Without a light budget, the adaptive mode spends 2% of the texel count (issue #4's goal)."""
 
 _ESTIMATE_MAX_CLUSTERS = 20000
+_DIFFERENCE_ELEMENTS = 20_000_000
+"""Bound on the adaptive mode's difference vectors (lights x receivers, float64: 160 MB): a
+large budget steers with fewer receivers."""
 
 
 def default_budget(texel_count: int) -> int:
@@ -42,7 +45,7 @@ class _Texels:
     """The texels with what every step needs: scalar flux (n,) W, hash keys (n,)."""
 
     def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m,
-                 held_out: bool = False):
+                 held_out: bool = False, receivers: int | None = None):
         self.positions_m = np.asarray(positions_m, dtype=np.float64)
         self.normals = np.asarray(normals, dtype=np.float64)
         self.flux_w = np.asarray(flux_w, dtype=np.float64)
@@ -51,7 +54,7 @@ class _Texels:
         self.texel_size_m = float(texel_size_m)
         self.key = estimate.position_hash(self.positions_m)
         self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals, self.key,
-                                                  held_out=held_out)
+                                                  receivers, held_out=held_out)
         self.reference = estimate.reference_irradiance(
             self.positions_m, self.normals, self.scalar_flux_w, self.key, self.rx_m, self.rx_n,
             self.texel_size_m)
@@ -138,7 +141,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     n = len(positions_m)
     if n == 0:
         return np.empty(0, dtype=np.int64), 0.0
-    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m)
+    steering = min(estimate.RECEIVERS, max(64, _DIFFERENCE_ELEMENTS // budget))
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering)
     labels = _initial_labels(texels.normals, budget)
     k = int(labels.max()) + 1
     capacity = max(budget, k)
