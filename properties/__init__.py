@@ -118,8 +118,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                     "light_indirect_energy); updates the lights without a re-bake")
     light_budget: IntProperty(
         name="Light Budget", default=0, min=0, soft_max=4096,
-        description="Most generated lights in the scene (kept lights count); 0 for no limit. "
-                    "The weakest clusters merge into their neighbours, keeping the energy")
+        description="Most generated lights in the scene (kept lights count); 0 for no limit "
+                    "(Adaptive: 2% of the texels). Clustered: the weakest clusters merge "
+                    "into their neighbours; Adaptive: lights go where the estimated error is "
+                    "largest. Both keep the energy")
     shadows: EnumProperty(
         name="Shadows",
         items=[("ON", "On", "Every generated light casts shadows"),
