@@ -47,6 +47,8 @@ class LightBatch:
     intensity: float = 1.0
     shadows: np.ndarray | None = None
     light_model: str = "SPOT"
+    clearance_m: np.ndarray | None = None
+    """(k,) m a disk adds to its offset to clear its own surface (light_models.geometry)."""
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -179,7 +181,7 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         flux_power_w, color = light_models.power_and_color(batch.light_model, lights.flux_w)
         power_w = flux_power_w * batch.intensity
         offsets_m, sizes_m = light_models.geometry(batch.light_model, lights.area_m2,
-                                                   batch.offset_m)
+                                                   batch.offset_m, batch.clearance_m)
         light_type = light_models.blender_type(batch.light_model)
         positions = lights.positions_m + lights.directions * offsets_m[:, None]
         values = (positions, lights.directions, power_w, color, lights.flux_w, lights.radius_m)

@@ -60,18 +60,22 @@ def flux_of(light_type: str, power_w: np.ndarray, color: np.ndarray) -> np.ndarr
             * (np.asarray(power_w, dtype=np.float64)[:, None] / POWER_PER_FLUX[light_type]))
 
 
-def geometry(model: str, area_m2: np.ndarray, texel_size_m: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
+             clearance_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per light: (offset along its normal (k,) m, Blender size (k,) m).
 
     Size is the spot's radius (shadow_soft_size, 0) for spots and the disk's diameter for DISK.
+    clearance_m : (k,) m a disk must add to clear its own surface (refine.disk_clearance_m);
+    a spot is a point one texel off and needs none.
     """
     area_m2 = np.asarray(area_m2, dtype=np.float64)
     check(model)
     if model == "SPOT":
         return np.full(len(area_m2), texel_size_m), np.zeros(len(area_m2))
-    return (np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m),
-            2.0 * disk_radius_m(area_m2))
+    offset = np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m)
+    if clearance_m is not None:
+        offset = offset + clearance_m
+    return offset, 2.0 * disk_radius_m(area_m2)
 
 
 def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:

@@ -275,3 +275,26 @@ def budget_decision(report) -> Decision:
         figures={"light_budget": budget, "lights": report.lights,
                  "estimated_error": report.estimated_error, "error_target": target,
                  "light_model": settings["light_model"]})
+
+
+def disk_clearance_m(lights: AggregateLights, positions_m: np.ndarray,
+                     normals: np.ndarray) -> np.ndarray:
+    """(k,) m a disk of each light's area must rise above its position to clear its surface.
+
+    A disk's axis is its texels' mean normal, which can tilt against the surface it sits on
+    (a cluster that reaches round an edge or over a rough roof); a disk of radius R then cuts
+    through that surface and lights it from the wrong side (measured: bright ellipses on the
+    Cornell box's walls). Clearance: R times the sine of the angle between the disk's axis
+    and the normal of the texel it sits on (its nearest). Raising it over the highest of its
+    texels as well measured worse (monastery 55.6% against 39.5%).
+    positions_m, normals : (n, 3) of the texels lights.labels index, in the lights' frame.
+    """
+    if lights.count == 0:
+        return np.zeros(0)
+    offset = positions_m - lights.positions_m[lights.labels]
+    distance2 = np.einsum("ij,ij->i", offset, offset)
+    order = np.lexsort((distance2, lights.labels))
+    starts = np.flatnonzero(np.diff(lights.labels[order], prepend=-1))
+    under = normals[order[starts]]  # every light has texels: one row per light, in order
+    sine = np.linalg.norm(np.cross(lights.directions, under), axis=1)
+    return np.sqrt(np.maximum(lights.area_m2, 0.0) / np.pi) * sine

@@ -106,3 +106,18 @@ def test_bad_budget_is_refused():
     p, n, f, a, t = _room()
     with pytest.raises(ValueError, match="at least 1"):
         refine.adaptive_lights(p, n, f, a, t, 0)
+
+
+def test_a_tilted_disk_rises_by_radius_times_sine():
+    p, n, f, a, t = _room()
+    labels = np.zeros(len(p), dtype=np.int64)
+    floor = n[:, 2] > 0.5
+    lights = refine.anchored(aggregate(labels[floor], p[floor], n[floor], f[floor], a[floor]),
+                             p[floor], n[floor], t)
+    assert refine.disk_clearance_m(lights, p[floor], n[floor]) == pytest.approx([0.0], abs=1e-12)
+    # Floor and wall in one light: its axis tilts 45 degrees-ish off the floor it sits on.
+    both = refine.anchored(aggregate(labels, p, n, f, a), p, n, t)
+    radius = np.sqrt(both.area_m2[0] / np.pi)
+    sine = np.linalg.norm(np.cross(both.directions[0], [0.0, 0.0, 1.0]))
+    assert refine.disk_clearance_m(both, p, n) == pytest.approx([radius * sine], rel=1e-9)
+    assert 0.3 < sine < 0.6
