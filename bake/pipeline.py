@@ -11,7 +11,8 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import bounce, bounce_capture, capture, clustering, emit, ownership, scene_decisions
+from . import (bounce, bounce_capture, capture, clustering, emit, light_models, ownership, refine,
+               scene_decisions)
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -26,6 +27,9 @@ does not split lights by colour, distinct colours still do. The lights' flux is 
 own, unsmoothed."""
 
 SHADOW_MODES = ("ON", "OFF", "AUTO")
+MODES = clustering.MODES + ("adaptive",)
+"""thesis and texel (clustering.py), adaptive: error-driven splitting to a light budget
+(refine.py)."""
 
 StageProgress = Callable[[str, float], None]
 """Called with a stage name ('capture', 'cluster', 'emit') and the fraction of the whole bake
@@ -53,12 +57,21 @@ class BakeSettings:
     """Drop sun-lit texels that can light nothing inside the level (scene_decisions)."""
     fixed: tuple[str, ...] = ()
     """Effects done the thesis's fixed way instead of decided (scene_decisions.FIXED_EFFECTS)."""
+    light_model: str = "SPOT"
+    error_target: float = 0.0
+    """adaptive mode: stop splitting once the estimated error is at most this fraction
+    (0: spend the whole light budget)."""
 
     def validated(self) -> "BakeSettings":
         if self.engine not in capture.ENGINES:
             raise BakeError(f"unknown engine {self.engine!r}: use CYCLES or EEVEE")
-        if self.mode not in clustering.MODES:
-            raise BakeError(f"unknown mode {self.mode!r}: use thesis or texel")
+        if self.mode not in MODES:
+            raise BakeError(f"unknown mode {self.mode!r}: use thesis, texel or adaptive")
+        if self.light_model not in light_models.LIGHT_MODELS:
+            raise BakeError(f"unknown light model {self.light_model!r}: use "
+                            f"{', '.join(light_models.LIGHT_MODELS)}")
+        if not (np.isfinite(self.error_target) and 0.0 <= self.error_target < 1.0):
+            raise BakeError(f"error target {self.error_target} must be a fraction in 0..1")
         # Blender renders no fewer than 4 pixels a side.
         if not 4 <= self.resolution <= 8192:
             raise BakeError(f"resolution {self.resolution} is out of range 4..8192")
@@ -98,6 +111,9 @@ class BakeReport:
     kept_lights: int = 0
     decisions: list[dict] = field(default_factory=list)
     """What the bake decided to simulate and why: Decision.as_dict() each."""
+    estimated_error: float = 0.0
+    """Estimated relative L1 against one light per texel (refine.estimated_error, no
+    rendering, no shadows), flux-weighted over the suns; 0 for one light per texel."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -108,7 +124,8 @@ class BakeReport:
     def summary(self) -> str:
         kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
         return (f"Baked {self.lights} lights from {self.texels} texels "
-                f"in {self.seconds['total']:.2f} s{kept}")
+                f"in {self.seconds['total']:.2f} s{kept}; estimated error against one light "
+                f"per texel {100.0 * self.estimated_error:.1f}%")
 
     def decision_lines(self) -> list[str]:
         return [Decision(**decision).line() for decision in self.decisions]
@@ -154,9 +171,15 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
                 rsm, sun_color, limits, TEXTURE_COLOR_RANGE * limits.color, smoothed)
         if settings.mode == "thesis" and decisions is not None:
             decisions.append(colour.as_dict())
-        labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
-                                                      rsm.surface_area_m2, settings.mode,
-                                                      limits)).labels
+        if settings.mode == "adaptive":
+            budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+            labels, _ = yield from refine.adaptive_label_steps(
+                local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
+                budget, settings.error_target, settings.light_model)
+        else:
+            labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
+                                                          rsm.surface_area_m2, settings.mode,
+                                                          limits)).labels
     except ValueError as error:
         raise BakeError(f"cannot cluster the texels of sun '{rsm.sun_name}': {error}") from error
     except MemoryError as error:
@@ -164,6 +187,8 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
                         "lower the resolution") from error
     # The lights carry the texels' own flux: smoothing only steered the colour test.
     lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2)
+    if settings.mode == "adaptive":
+        return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m), limits, local_m
     if settings.light_budget:
         budget = max(1, settings.light_budget)
         lights = clustering.merge_to_budget(lights, local_m, rsm.normals, rsm.flux_w,
@@ -228,6 +253,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                    for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
     texels = 0
+    estimated_weighted = 0.0
     share = 0.9 / len(lit_suns)
     for index, sun in enumerate(lit_suns):
         base = index * share
@@ -269,11 +295,15 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             yield "cluster", base + (0.3 + 0.6 * fraction) * share
         light_reach_m = reach_m
         # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
-        if "reach" not in settings.fixed and settings.mode == "thesis" and lights.count:
+        if "reach" not in settings.fixed and settings.mode != "texel" and lights.count:
+            before = lights.count
             lights, light_reach_m, reached = scene_decisions.decide_reach(
                 lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
                 corners - rsm.origin_m, limits, reach_m, rsm.sun_name)
             decisions += [decision.as_dict() for decision in reached]
+            if settings.mode == "adaptive" and lights.count != before:
+                # Merging re-aggregates at the clusters' means: back onto their texels.
+                lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
                 lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
@@ -283,11 +313,18 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             shadows = np.full(lights.count, settings.shadows == "ON")
         decisions.append(scene_decisions.shadow_decision(shadows, settings.shadows,
                                                          rsm.sun_name).as_dict())
+        estimated = refine.estimated_error(lights, local_m, rsm.normals, rsm.flux_w,
+                                           rsm.surface_area_m2, rsm.texel_size_m,
+                                           settings.light_model) if rsm.texel_count else 0.0
+        estimated_weighted += estimated * float(rsm.total_flux_w.sum())
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
             offset_m=rsm.texel_size_m, reach_m=light_reach_m,
-            intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows))
+            intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
+            light_model=settings.light_model,
+            clearance_m=refine.disk_clearance_m(lights, local_m, rsm.normals)
+            if settings.light_model == "DISK" else None))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -295,7 +332,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                             "texel_size_m": rsm.texel_size_m,
                             "flux_texels_w": rsm.total_flux_w.tolist(),
                             "flux_lights_w": lights.flux_w.sum(axis=0).tolist(),
-                            "limits": asdict(limits)})
+                            "limits": asdict(limits), "estimated_error": estimated})
         if settings.max_bounces > 1:
             yield "bounce", base + 0.9 * share
             tick = time.perf_counter()
@@ -307,7 +344,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             sun_batch = batches[-1]
             # Further bounces' lights reach across the level (their reach is not decided).
             batches.extend(dataclasses.replace(sun_batch, lights=item.lights, reach_m=reach_m,
-                                               shadows=item.shadows, bounce=item.bounce)
+                                               shadows=item.shadows, bounce=item.bounce,
+                                               clearance_m=None)
                            for item in further.bounces)
             decisions.extend(further.decisions)
             flux_texels += further.flux_texels_w
@@ -321,11 +359,15 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     created = emit.emit(scene, batches, keep_edits=keep_edits)
     seconds["emit"] = time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - started
-    return BakeReport(
+    report = BakeReport(
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),
         flux_lights_w=emit.baked_flux_w(scene, created).tolist(), seconds=seconds,
         settings=settings.as_dict(), suns=sun_figures, blender_version=bpy.app.version_string,
-        kept_lights=len(protected), decisions=decisions)
+        kept_lights=len(protected), decisions=decisions,
+        estimated_error=estimated_weighted / max(float(flux_texels.sum()), 1e-300))
+    if settings.mode == "adaptive":
+        report.decisions.append(refine.budget_decision(report).as_dict())
+    return report
 
 
 def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, limits,
