@@ -40,15 +40,15 @@ def claimed_texels(positions_m: np.ndarray, normals: np.ndarray, source_position
     best_source = np.full(n, -1, dtype=np.int64)
     for source, (centre, normal, radius) in enumerate(zip(source_positions_m, source_normals,
                                                           reach)):
-        for start, stop in index.slices_near(centre, float(radius)):
-            offset = ordered_positions[start:stop] - centre
-            distance2 = np.einsum("ij,ij->i", offset, offset)
-            closer = ((distance2 <= radius * radius)
-                      & (np.abs(offset @ normal) < limits.depth_m)
-                      & (1.0 - ordered_normals[start:stop] @ normal < limits.direction)
-                      & (distance2 < best_distance2[start:stop]))
-            best_distance2[start:stop][closer] = distance2[closer]
-            best_source[start:stop][closer] = source
+        near = index.indices_near(centre, float(radius))
+        offset = ordered_positions[near] - centre
+        distance2 = np.einsum("ij,ij->i", offset, offset)
+        closer = ((distance2 <= radius * radius)
+                  & (np.abs(offset @ normal) < limits.depth_m)
+                  & (1.0 - ordered_normals[near] @ normal < limits.direction)
+                  & (distance2 < best_distance2[near]))
+        best_distance2[near[closer]] = distance2[closer]
+        best_source[near[closer]] = source
     claimed = np.zeros(n, dtype=bool)
     found = best_source >= 0
     claimed[index.order[found]] = np.asarray(owned, dtype=bool)[best_source[found]]
@@ -75,6 +75,7 @@ def lights_needing_shadows(light_positions_m: np.ndarray, light_directions: np.n
     ordered_positions, ordered_labels = positions_m[index.order], labels[index.order]
     for light in range(k):
         centre, direction = light_positions_m[light], light_directions[light]
+        # Slices in turn, so that a light stops at the first occluder it finds.
         for start, stop in index.slices_near(centre, reach_m):
             offset = ordered_positions[start:stop] - centre
             ahead = ((offset @ direction > clearance_m)
