@@ -253,7 +253,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                    for sun in suns if sun.is_dark]
     flux_texels = np.zeros(3)
     texels = 0
-    estimated_weighted = 0.0
+    estimates = []
     share = 0.9 / len(lit_suns)
     for index, sun in enumerate(lit_suns):
         base = index * share
@@ -313,10 +313,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             shadows = np.full(lights.count, settings.shadows == "ON")
         decisions.append(scene_decisions.shadow_decision(shadows, settings.shadows,
                                                          rsm.sun_name).as_dict())
-        estimated = refine.estimated_error(lights, local_m, rsm.normals, rsm.flux_w,
-                                           rsm.surface_area_m2, rsm.texel_size_m,
-                                           settings.light_model) if rsm.texel_count else 0.0
-        estimated_weighted += estimated * float(rsm.total_flux_w.sum())
+        # The self-estimate waits until the lights are out (estimates below).
+        estimates.append((len(sun_figures), lights, local_m, rsm))
         seconds["cluster"] += time.perf_counter() - tick
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
@@ -332,7 +330,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                             "texel_size_m": rsm.texel_size_m,
                             "flux_texels_w": rsm.total_flux_w.tolist(),
                             "flux_lights_w": lights.flux_w.sum(axis=0).tolist(),
-                            "limits": asdict(limits), "estimated_error": estimated})
+                            "limits": asdict(limits)})
         if settings.max_bounces > 1:
             yield "bounce", base + 0.9 * share
             tick = time.perf_counter()
@@ -358,6 +356,17 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     tick = time.perf_counter()
     created = emit.emit(scene, batches, keep_edits=keep_edits)
     seconds["emit"] = time.perf_counter() - tick
+    # Reported, not baked: the lights are out before the estimate (and a bake is never
+    # cancelled once they are), so "capture to lights" does not wait for it.
+    tick = time.perf_counter()
+    estimated_weighted = 0.0
+    for figure, lights, local_m, rsm in estimates:
+        estimated = refine.estimated_error(
+            lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
+            settings.light_model) if rsm.texel_count else 0.0
+        sun_figures[figure]["estimated_error"] = estimated
+        estimated_weighted += estimated * float(rsm.total_flux_w.sum())
+    seconds["estimate"] = time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - started
     report = BakeReport(
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),

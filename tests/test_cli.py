@@ -37,7 +37,7 @@ def _check_report(path, output):
     assert report["lights"] >= 10 and report["texels"] > 10000
     assert len(report["flux_texels_w"]) == 3 and len(report["flux_lights_w"]) == 3
     np.testing.assert_allclose(report["flux_lights_w"], report["flux_texels_w"], rtol=1e-6)
-    assert set(report["seconds"]) == {"capture", "cluster", "emit", "total"}
+    assert set(report["seconds"]) == {"capture", "cluster", "emit", "estimate", "total"}
     assert report["settings"]["resolution"] == 256 and report["settings"]["mode"] == "thesis"
     assert report["blender_version"] == bpy.app.version_string
     assert report["output"] == output

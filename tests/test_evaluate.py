@@ -76,7 +76,7 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
         assert set(result["within_truth_noise"]) == set(result["error"])
     _finite_figures(baked["cycles"]["render_noise"])
     assert texel["eevee"] is None  # the reference is a Cycles render only
-    assert set(baked["bake_seconds"]) == {"capture", "cluster", "emit", "total"}
+    assert set(baked["bake_seconds"]) == {"capture", "cluster", "emit", "estimate", "total"}
     assert set(data["seconds"]) == {"truth", "baked", "per_texel", "total"}
     # One light per texel carries the RSM's flux in Blender's units, so the light the camera
     # sees comes close to the path-traced bounce. Measured here: 1.078 (the truth's own energy
