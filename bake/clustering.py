@@ -362,7 +362,8 @@ def cluster(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
 
 def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                   area_m2: np.ndarray, mode: str = "thesis",
-                  limits: MatchLimits = MatchLimits()):
+                  limits: MatchLimits = MatchLimits(),
+                  colour_flux_w: np.ndarray | None = None):
     """Generator: yields the fraction done (0..1) as it goes, returns AggregateLights.
 
     A caller that stops iterating (closes the generator) cancels at no cost.
@@ -373,21 +374,26 @@ def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
     flux_w : (n, 3) reflected flux, W per RGB channel, finite and non-negative.
     area_m2 : (n,) surface area per texel, m².
     mode : "thesis" or "texel" (one light per texel).
+    colour_flux_w : (n, 3) the flux the colour test sees (a texture-smoothed one, say);
+        None: flux_w. The lights always carry flux_w.
     """
     positions_m = np.asarray(positions_m, dtype=np.float64)
     normals = np.asarray(normals, dtype=np.float64)
     flux_w = np.asarray(flux_w, dtype=np.float64)
     area_m2 = np.asarray(area_m2, dtype=np.float64)
+    colour_flux_w = (flux_w if colour_flux_w is None
+                     else np.asarray(colour_flux_w, dtype=np.float64))
     n = len(positions_m)
     if mode not in MODES:
         raise ValueError(f"unknown clustering mode {mode!r}; expected one of {', '.join(MODES)}")
     for name, arr, shape in (("positions_m", positions_m, (n, 3)), ("normals", normals, (n, 3)),
-                             ("flux_w", flux_w, (n, 3)), ("area_m2", area_m2, (n,))):
+                             ("flux_w", flux_w, (n, 3)), ("area_m2", area_m2, (n,)),
+                             ("colour_flux_w", colour_flux_w, (n, 3))):
         if arr.shape != shape:
             raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} contains NaN or infinite values")
-    if np.any(flux_w < 0.0):
+    if np.any(flux_w < 0.0) or np.any(colour_flux_w < 0.0):
         raise ValueError("flux_w must be non-negative")
     # Finite values can still overflow once summed into a light (1e308 W, say).
     for name, arr in (("positions_m", positions_m), ("flux_w", flux_w), ("area_m2", area_m2)):
@@ -406,7 +412,7 @@ def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
     if mode == "texel":
         labels = np.arange(n, dtype=np.int64)
     else:
-        labels = yield from thesis_label_steps(positions_m, normals, flux_w, limits)
+        labels = yield from thesis_label_steps(positions_m, normals, colour_flux_w, limits)
     yield 1.0
     return aggregate(labels, positions_m, normals, flux_w, area_m2)
 

@@ -177,17 +177,18 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
                 local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
                 budget, settings.error_target, settings.light_model)
         else:
-            labels = (yield from clustering.cluster_steps(local_m, rsm.normals, match_flux,
-                                                          rsm.surface_area_m2, settings.mode,
-                                                          limits)).labels
+            # The lights carry the texels' own flux: smoothing only steers the colour test.
+            lights = yield from clustering.cluster_steps(
+                local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, settings.mode, limits,
+                colour_flux_w=match_flux)
     except ValueError as error:
         raise BakeError(f"cannot cluster the texels of sun '{rsm.sun_name}': {error}") from error
     except MemoryError as error:
         raise BakeError(f"not enough memory to cluster {rsm.texel_count} texels: "
                         "lower the resolution") from error
-    # The lights carry the texels' own flux: smoothing only steered the colour test.
-    lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2)
     if settings.mode == "adaptive":
+        lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w,
+                                      rsm.surface_area_m2)
         return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m), limits, local_m
     if settings.light_budget:
         budget = max(1, settings.light_budget)
