@@ -28,6 +28,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from . import bounce, capture, clustering, exr, ownership
+from .landing import cast_rays
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -94,18 +95,6 @@ class FurtherBounces:
         return sum((item.texels.flux_w.sum(axis=0) for item in self.bounces), np.zeros(3))
 
 
-def _cast(scene, depsgraph, origins: np.ndarray, directions: np.ndarray, distance_m: float):
-    """Ray casts (world space): hit (m,) bool, locations (m, 3), normals (m, 3)."""
-    hit = np.zeros(len(origins), dtype=bool)
-    locations, normals = np.zeros((len(origins), 3)), np.zeros((len(origins), 3))
-    for row, (origin, direction) in enumerate(zip(origins + directions * EPSILON_M, directions)):
-        found, location, normal, *_ = scene.ray_cast(
-            depsgraph, Vector(origin.tolist()), Vector(direction.tolist()), distance=distance_m)
-        if found:
-            hit[row], locations[row], normals[row] = True, location, normal
-    return hit, locations, normals
-
-
 def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: AggregateLights,
               offset_m: float, distance_m: float, count: int = RAYS,
               seed: int = 0) -> tuple[float, float]:
@@ -123,13 +112,14 @@ def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: Ag
                                               count, seed)
     if len(origins) == 0:
         return 0.0, 0.0
-    hit, locations, normals = _cast(scene, depsgraph, origins, directions, distance_m)
+    hit, locations, normals = cast_rays(scene, depsgraph, origins, directions, distance_m)
     if not hit.any():
         return 0.0, 0.0
     facing = np.where(np.einsum("ij,ij->i", normals[hit], directions[hit])[:, None] > 0.0,
                       -normals[hit], normals[hit])
     second = bounce.reflected_rays(facing, seed + 1)
-    again, *_ = _cast(scene, depsgraph, locations[hit] + facing * EPSILON_M, second, distance_m)
+    again, *_ = cast_rays(scene, depsgraph, locations[hit] + facing * EPSILON_M, second,
+                          distance_m)
     return float(hit.mean()), float(again.mean())
 
 
@@ -141,7 +131,7 @@ def landing_fractions(scene, depsgraph, lights: AggregateLights, offset_m: float
     per_light = int(np.clip(4096 // lights.count, *RAYS_PER_LIGHT))
     origins, directions, owner = bounce.rays_per_light(
         lights.positions_m + lights.directions * offset_m, lights.directions, per_light, seed)
-    hit, *_ = _cast(scene, depsgraph, origins, directions, distance_m)
+    hit, *_ = cast_rays(scene, depsgraph, origins, directions, distance_m)
     return np.bincount(owner, weights=hit, minlength=lights.count) / per_light
 
 

@@ -131,6 +131,19 @@ def _new_light(name: str) -> bpy.types.Object:
     return bpy.data.objects.new(name, bpy.data.lights.new(name, "SPOT"))
 
 
+def _set_cycles_mis(data: bpy.types.Light, use: bool) -> None:
+    """Cycles' multiple importance sampling of a light, where Cycles is there to have it.
+
+    Off for the disks: MIS also gathers an area light's light with BSDF rays, and those rays
+    stop at the back of the next disk, which floats a twentieth of a texel over every lit
+    surface. The disks' light then goes missing: a wall of disks lit the floor in front of it
+    6-18 % too dark (far-near), 1 % off once MIS was off (blender-facts.md). Light sampling
+    alone is unbiased; a diffuse receiver of these wide, dim disks loses nothing by it."""
+    settings = getattr(data, "cycles", None)
+    if settings is not None and hasattr(settings, "use_multiple_importance_sampling"):
+        settings.use_multiple_importance_sampling = use
+
+
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
            color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
            bounce: int, light_type: str, size_m: float, bake_id: int) -> None:
@@ -152,6 +165,7 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     data.energy = power_w
     data.color = color
     data.use_shadow = shadow
+    _set_cycles_mis(data, light_type != "AREA")
     # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
     # weak, so they get an explicit reach instead of going silently black.
     data.use_custom_distance = True

@@ -1,30 +1,49 @@
-"""A bake's error against one light per texel, estimated in NumPy (no rendering, no visibility).
+"""A bake's error against one Lambertian light per texel, estimated in NumPy (no rendering,
+no visibility).
 
-Receivers are a fixed sample of the lit texels (position, normal facing the sun). Each light
-gives a receiver the irradiance of a point emitter of flux Phi with a profile:
+Receivers are where the bounce light lands: the hits of rays that leave the lit texels as
+their reflected light does (landing_rays; the bake casts them in the scene, landing.py). Their
+density follows the light they receive, so a surface counts in proportion to the bounce
+light on it, and light that escapes to the sky (a roof's) lands on no receiver and steers
+nothing. (Weighting them by 1 / their reference irradiance, to count area instead, measured
+no better on the interior, 8.4 % against 8.2 %, and let a few receivers that the
+no-visibility reference calls dark dominate the estimate.) Without a scene, or when too few
+rays land, the receivers are a fixed sample of the lit texels themselves (receivers).
+
+Each light gives a receiver the irradiance of a point emitter of flux Phi with a profile:
     E = Phi / pi * profile(cos_e) * cos_r / (d^2 + r^2 + t^2)
 where r is the light's own radius (0 for a plain spot) and t the texel size, which keeps the
-near field finite the way a texel-sized emitter does. The reference is what a one-light-per-
-texel bake emits: a plain spot one texel off each texel. A cluster's difference vector is
+near field finite the way a texel-sized emitter does. The reference is one Lambertian emitter
+per texel (REFERENCE_OFFSET_TEXELS). A cluster's difference vector is
 its light's irradiance at every receiver minus its texels' (a hash-chosen sample of at most
 SAMPLES_PER_CLUSTER texels carrying the cluster's flux); the estimated error is
     sum_r |sum_c diff_c(r)| / sum_r E_reference(r),
 the relative L1 of the whole bake at the receivers, comparable with the harness's figure
-without its shadows. Everything depends on the texels as a set (hash order, not input
-order), so shuffling the RSM changes it only by float rounding.
+without its shadows. Everything depends on the texels as a set (hash order, not input order),
+so shuffling the RSM changes it only by float rounding.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import light_models
+from . import bounce, light_models
 
 RECEIVERS = 1024
 """Receivers that steer the adaptive splits (more: better splits, proportionally slower:
 on the Cornell box at RSM 256, 512 / 2048 gave 3.9% / 2.9% held-out estimate)."""
 HELD_OUT_RECEIVERS = 1024
 """Receivers of the reported estimate, disjoint from those that steered."""
+LANDING_SEED, HELD_OUT_SEED = 11, 12
+"""Ray seeds of the steering and of the held-out (reported) landing receivers."""
+MIN_LANDED = 64
+"""Fewer landed rays than this (an open level whose light all escapes): texel receivers."""
+REFERENCE_OFFSET_TEXELS = light_models.DISK_OFFSET_TEXELS
+"""The reference is one Lambertian emitter per texel, just off it: what one disk per texel
+emits, which measured far nearer the ground truth than one spot per texel (outdoor, RSM 96:
+8.3 % against 24.6 %). Against it the estimate tracked the measured error of adaptive disk
+bakes (estimated 15.9 / 9.5 / 11.1 %, measured 9.4 / 6.3 / 10.9 % on the interior, Cornell box,
+outdoor blocks); against one spot per texel it had said 39.3 / 11.4 / 19.5 %."""
 SAMPLES_PER_CLUSTER = 64
 REFERENCE_SAMPLES = 16384
 _CHUNK_ELEMENTS = 1_000_000  # rows x receivers per kernel call: bounds the work arrays
@@ -54,6 +73,30 @@ def receivers(positions_m: np.ndarray, normals: np.ndarray, key: np.ndarray,
     ranked = np.argsort(key, kind="stable")
     chosen = ranked[::-1][:count] if held_out else ranked[:count]
     return positions_m[chosen], normals[chosen]
+
+
+def landing_rays(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                 key: np.ndarray, count: int, seed: int,
+                 lift_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """`count` rays (origins (count, 3) m, unit directions (count, 3)) distributed as the
+    light the texels reflect: texels in proportion to their flux (stratified along the texels
+    in key order, so a shuffled RSM gives the same rays), directions cosine-weighted about
+    their normals. flux_w : (n,) W (channel sum); key : (n,) position_hash; lift_m : origins
+    start this far off their texel along its normal."""
+    flux_w = np.asarray(flux_w, dtype=np.float64)
+    if len(flux_w) == 0 or not flux_w.sum() > 0.0 or count < 1:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    # Keys can collide on a regular grid: positions break the ties.
+    order = np.lexsort((positions_m[:, 2], positions_m[:, 1], positions_m[:, 0], key))
+    cumulative = np.cumsum(flux_w[order])
+    rng = np.random.default_rng(seed)
+    targets = (np.arange(count) + rng.random(count)) / count * cumulative[-1]
+    picked = order[np.minimum(np.searchsorted(cumulative, targets, side="right"),
+                              len(order) - 1)]
+    picked_normals = np.asarray(normals, dtype=np.float64)[picked]
+    return (positions_m[picked] + picked_normals * lift_m,
+            bounce.reflected_rays(picked_normals, seed))
 
 
 def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
@@ -96,14 +139,17 @@ def _chunked_irradiance(light_m, direction, flux_w, radius2, disk, rx_m, rx_n, t
 
 def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_size_m,
                          samples: int = REFERENCE_SAMPLES) -> np.ndarray:
-    """One light per texel (plain spots one texel off) at the receivers (m,) W/m², from at
-    most `samples` hash-chosen texels carrying the whole flux. flux_w : (n,) W."""
+    """One Lambertian emitter per texel (REFERENCE_OFFSET_TEXELS off it): irradiance at the
+    receivers (m,) W/m², from at most `samples` hash-chosen texels carrying the whole flux.
+    flux_w : (n,) W."""
     chosen = np.argsort(key, kind="stable")[:samples]
     scale = flux_w.sum() / max(flux_w[chosen].sum(), 1e-300)
     n = len(chosen)
-    return _chunked_irradiance(positions_m[chosen] + normals[chosen] * texel_size_m,
+    return _chunked_irradiance(positions_m[chosen] + normals[chosen] * texel_size_m
+                               * REFERENCE_OFFSET_TEXELS,
                                normals[chosen], flux_w[chosen] * scale, np.zeros(n),
-                               np.zeros(n, bool), rx_m, rx_n, texel_size_m).sum(axis=0)
+                               np.ones(n, bool), rx_m, rx_n,
+                               texel_size_m).sum(axis=0)
 
 
 def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.ndarray,
@@ -128,13 +174,15 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
     radius_m = size_m / 2.0 if model == "DISK" else size_m  # a spot's size is its radius
     is_disk = model == "DISK"
-    # Rows: every cluster's light (+), then every sampled texel's own spot (-).
+    # Rows: every cluster's light (+), then every sampled texel's own emitter (-).
     rows_m = np.vstack([light_m + direction * offset_m[:, None],
-                        positions_m[s_members] + normals[s_members] * texel_size_m])
+                        positions_m[s_members]
+                        + normals[s_members] * texel_size_m * REFERENCE_OFFSET_TEXELS])
     rows_dir = np.vstack([direction, normals[s_members]])
     rows_flux = np.concatenate([cluster_flux, -flux_w[s_members] * scale[s_group]])
     rows_r2 = np.concatenate([radius_m ** 2, np.zeros(len(s_members))])
-    rows_disk = np.concatenate([np.full(k, is_disk), np.zeros(len(s_members), bool)])
+    rows_disk = np.concatenate([np.full(k, is_disk),
+                                np.ones(len(s_members), bool)])
     energy = _chunked_irradiance(rows_m, rows_dir, rows_flux, rows_r2, rows_disk, rx_m, rx_n,
                                  texel_size_m)
     # Every group has at least one sample, and groups are contiguous and ascending.

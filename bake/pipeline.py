@@ -11,8 +11,8 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import (bounce, bounce_capture, capture, clustering, emit, light_models, ownership, refine,
-               scene_decisions)
+from . import (bounce, bounce_capture, capture, clustering, emit, estimate, landing,
+               light_models, ownership, refine, scene_decisions)
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -112,8 +112,8 @@ class BakeReport:
     decisions: list[dict] = field(default_factory=list)
     """What the bake decided to simulate and why: Decision.as_dict() each."""
     estimated_error: float = 0.0
-    """Estimated relative L1 against one light per texel (refine.estimated_error, no
-    rendering, no shadows), flux-weighted over the suns; 0 for one light per texel."""
+    """Estimated relative L1 against one Lambertian light per texel where the bounce light
+    lands (refine.estimated_error, no rendering, no shadows), flux-weighted over the suns."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -143,10 +143,13 @@ def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
 
 
 def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
-                      sun_color=(1.0, 1.0, 1.0), decisions: list | None = None):
+                      sun_color=(1.0, 1.0, 1.0), decisions: list | None = None,
+                      receivers=None):
     """Generator: yields the fraction done, returns (lights relative to rsm.origin_m, the
     matching limits used (limits_for_level), the texels' local positions (n, 3) m).
     The colour-test decision (scene_decisions) is appended to `decisions` if given.
+    receivers : where the bounce light lands (landing.landing_receivers, relative to
+    rsm.origin_m): they steer the adaptive mode; None steers it with the texels.
 
     Clusters relative to the RSM's own render origin: the positions are then exactly those
     the renderer produced, so a level far from the origin clusters as it would at the origin.
@@ -175,7 +178,7 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
             budget = settings.light_budget or refine.default_budget(rsm.texel_count)
             labels, _ = yield from refine.adaptive_label_steps(
                 local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-                budget, settings.error_target, settings.light_model)
+                budget, settings.error_target, settings.light_model, receivers)
         else:
             # The lights carry the texels' own flux: smoothing only steers the colour test.
             lights = yield from clustering.cluster_steps(
@@ -286,7 +289,11 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         budgeted = dataclasses.replace(
             settings, light_budget=max(1, settings.light_budget - len(protected))
             if settings.light_budget else 0)
-        steps = cluster_rsm_steps(rsm, budgeted, sun.color, decisions)
+        steering = landing.landing_receivers(
+            scene, depsgraph, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+            estimate.RECEIVERS, estimate.LANDING_SEED, reach_m) \
+            if settings.mode == "adaptive" and rsm.texel_count else None
+        steps = cluster_rsm_steps(rsm, budgeted, sun.color, decisions, steering)
         while True:
             try:
                 fraction = next(steps)
@@ -368,9 +375,16 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     tick = time.perf_counter()
     estimated_weighted = 0.0
     for figure, lights, local_m, rsm in estimates:
+        if not rsm.texel_count:
+            sun_figures[figure]["estimated_error"] = 0.0
+            continue
+        held_out = landing.landing_receivers(
+            scene, context.evaluated_depsgraph_get(), rsm.positions_m, rsm.normals,
+            rsm.flux_w, rsm.origin_m, estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED,
+            reach_m)
         estimated = refine.estimated_error(
             lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            settings.light_model) if rsm.texel_count else 0.0
+            settings.light_model, held_out)
         sun_figures[figure]["estimated_error"] = estimated
         estimated_weighted += estimated * float(rsm.total_flux_w.sum())
     seconds["estimate"] = time.perf_counter() - tick

@@ -1,7 +1,7 @@
 """Error-driven clustering: spend a light budget where the estimated error is largest.
 
 Pure NumPy, no bpy. Start from one cluster per dominant normal axis (six at most) and, round
-by round, split the clusters whose estimated error against one light per texel
+by round, split the clusters whose estimated error against one Lambertian light per texel
 (estimate.py) is largest, until the budget is spent or the estimated error reaches a target.
 A split cuts a cluster in two across the principal axis of its texels' (position, normal)
 spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
@@ -45,7 +45,11 @@ class _Texels:
     """The texels with what every step needs: scalar flux (n,) W, hash keys (n,)."""
 
     def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m,
-                 held_out: bool = False, receivers: int | None = None):
+                 held_out: bool = False, receivers: int | None = None, landing=None):
+        """landing : (positions (m, 3) m, normals (m, 3)) where the bounce light lands
+        (landing.py), in the texels' frame, or None: the texels are the receivers.
+        receivers : at most this many receivers (default estimate.RECEIVERS /
+        HELD_OUT_RECEIVERS)."""
         self.positions_m = np.asarray(positions_m, dtype=np.float64)
         self.normals = np.asarray(normals, dtype=np.float64)
         self.flux_w = np.asarray(flux_w, dtype=np.float64)
@@ -53,8 +57,15 @@ class _Texels:
         self.scalar_flux_w = self.flux_w.sum(axis=1)
         self.texel_size_m = float(texel_size_m)
         self.key = estimate.position_hash(self.positions_m)
-        self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals, self.key,
-                                                  receivers, held_out=held_out)
+        self.landed = landing is not None and len(landing[0]) >= estimate.MIN_LANDED
+        if self.landed:
+            count = receivers or (estimate.HELD_OUT_RECEIVERS if held_out
+                                  else estimate.RECEIVERS)
+            self.rx_m = np.asarray(landing[0], dtype=np.float64)[:count]
+            self.rx_n = np.asarray(landing[1], dtype=np.float64)[:count]
+        else:
+            self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals,
+                                                      self.key, receivers, held_out=held_out)
         self.reference = estimate.reference_irradiance(
             self.positions_m, self.normals, self.scalar_flux_w, self.key, self.rx_m, self.rx_n,
             self.texel_size_m)
@@ -127,7 +138,7 @@ def _split(texels: _Texels, group: np.ndarray) -> np.ndarray | None:
 
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
-                         error_target: float = 0.0, model: str = "SPOT"):
+                         error_target: float = 0.0, model: str = "SPOT", landing=None):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
     the receivers that steered the splits; estimated_error reports on held-out ones).
 
@@ -135,6 +146,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     clustering.cluster; texel_size_m : the RSM's texel edge, m; budget >= 1 lights;
     error_target : stop splitting once the estimated error (a fraction) is at most this;
     0 spends the whole budget. model : the light model the estimate assumes.
+    landing : receivers where the bounce light lands (positions (m, 3) m, normals (m, 3)) in
+    the texels' frame (landing.py, seed estimate.LANDING_SEED); None: the texels.
     """
     if budget < 1:
         raise ValueError(f"light budget must be at least 1, got {budget}")
@@ -142,7 +155,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     if n == 0:
         return np.empty(0, dtype=np.int64), 0.0
     steering = min(estimate.RECEIVERS, max(64, _DIFFERENCE_ELEMENTS // budget))
-    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering)
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering,
+                     landing=landing)
     labels = _initial_labels(texels.normals, budget)
     k = int(labels.max()) + 1
     capacity = max(budget, k)
@@ -221,19 +235,21 @@ class _Anchoring(_Texels):
 
 
 def adaptive_lights(positions_m, normals, flux_w, area_m2, texel_size_m: float, budget: int,
-                    error_target: float = 0.0, model: str = "SPOT"):
+                    error_target: float = 0.0, model: str = "SPOT", landing=None):
     """(AggregateLights anchored on their texels, estimated error); see adaptive_label_steps."""
     from .clustering import drain
     labels, error = drain(adaptive_label_steps(positions_m, normals, flux_w, area_m2,
-                                               texel_size_m, budget, error_target, model), None)
+                                               texel_size_m, budget, error_target, model,
+                                               landing), None)
     lights = aggregate(labels, positions_m, normals, flux_w, area_m2)
     return anchored(lights, positions_m, normals, texel_size_m), error
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
-                    texel_size_m: float, model: str = "SPOT") -> float:
-    """Estimated error (fraction) of emitted lights against one light per texel, at the
-    held-out receivers (not those that steered the adaptive splits).
+                    texel_size_m: float, model: str = "SPOT", landing=None) -> float:
+    """Estimated error (fraction) of emitted lights against one Lambertian light per texel,
+    at the held-out receivers (not those that steered the adaptive splits): landing receivers of
+    seed estimate.HELD_OUT_SEED if given, else texels.
 
     lights : the bake's lights over these texels (labels index them), positions where the
     light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
@@ -241,9 +257,8 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
     """
     if lights.count == 0:
         return 0.0
-    if model == "SPOT" and lights.count == len(positions_m):
-        return 0.0  # one plain spot per texel is the reference itself
-    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, held_out=True)
+    texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, held_out=True,
+                     landing=landing)
     labels = lights.labels
     ids = None
     share = 1.0
@@ -270,7 +285,8 @@ def budget_decision(report) -> Decision:
         effect="light budget",
         decided=f"{report.lights} of at most {budget} lights, split where the estimated "
                 f"error was largest" + (f", stopping at {target:.0%}" if target else ""),
-        why=f"estimated error against one light per texel {report.estimated_error:.1%} "
+        why=f"estimated error against one Lambertian light per texel "
+            f"{report.estimated_error:.1%} "
             "(NumPy, no shadows)",
         figures={"light_budget": budget, "lights": report.lights,
                  "estimated_error": report.estimated_error, "error_target": target,

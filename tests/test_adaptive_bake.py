@@ -13,8 +13,9 @@ import pytest
 from indirect_spotlights import cli
 from indirect_spotlights.bake import emit
 from indirect_spotlights.bake.errors import BakeError
+from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
 from indirect_spotlights.bake.pipeline import BakeSettings, bake
-from indirect_spotlights.demo import cornell_box
+from indirect_spotlights.demo import cornell_box, scenes
 
 
 @pytest.fixture
@@ -33,7 +34,8 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     budget = math.ceil(0.02 * report.texels)
     assert 0.5 * budget <= report.lights <= budget
     assert report.flux_relative_error < 1e-5
-    assert 0.0 < report.estimated_error < 0.2
+    # Against one Lambertian light per texel: spots also carry their profile's difference.
+    assert 0.0 < report.estimated_error < 0.4
     assert "estimated error against one light per texel" in report.summary()
     (decision,) = [d for d in report.decisions if d["effect"] == "light budget"]
     assert decision["figures"]["light_budget"] == budget
@@ -43,7 +45,7 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     assert [tuple(ob.location) for ob in _lights(cornell)] == first
     # The thesis's clusters at the same resolution are estimated far worse.
     thesis = bake(bpy.context, BakeSettings(resolution=64))
-    assert thesis.estimated_error > 2.0 * report.estimated_error
+    assert thesis.estimated_error > 1.5 * report.estimated_error
     cornell.indirect_spotlights.store_report(report)
     assert cornell.indirect_spotlights.last_estimated_error == pytest.approx(
         report.estimated_error, rel=1e-6)
@@ -59,6 +61,7 @@ def test_disk_model_emits_area_lights_of_power_flux_and_switches_back(cornell):
         assert ob.data.type == "AREA" and ob.data.shape == "DISK"
         assert ob.data.energy == pytest.approx(max(tag.flux_w), rel=1e-6)
         assert ob.data.size == pytest.approx(2.0 * math.sqrt(tag.area_m2 / math.pi), rel=1e-5)
+        assert not ob.data.cycles.use_multiple_importance_sampling
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
     # Bounce intensity re-powers disks by their own units.
     cornell.indirect_spotlights.bounce_intensity = 2.0
@@ -72,6 +75,46 @@ def test_disk_model_emits_area_lights_of_power_flux_and_switches_back(cornell):
     for ob in spots:
         assert ob.data.type == "SPOT" and ob.data.spot_size == pytest.approx(math.pi)
         assert ob.data.energy == pytest.approx(4.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
+        assert ob.data.cycles.use_multiple_importance_sampling
+
+
+def test_disks_over_a_lit_floor_light_the_floor_as_cycles_does(addon):
+    # A sunlit wall on a sunlit floor, seen from above close to the wall: every floor point
+    # lies under a disk of the floor's own bake. With Cycles' MIS on for the disks the floor
+    # measured 14-18 % darker than the ground truth here (BSDF rays stop at the back of the
+    # disk overhead); with MIS off, within the noise.
+    scene = scenes._reset((1, 1))
+    grey = scenes.diffuse_material("Grey floor", (0.3, 0.3, 0.3))
+    white = scenes.diffuse_material("White wall", (0.8, 0.8, 0.8))
+    scenes.box(scene, "Floor", (-3, -3, -0.2), (3, 3, 0), grey)
+    scenes.box(scene, "Wall", (-1.5, 0, 0), (1.5, 0.2, 3), white)
+    scenes._sun(scene, (0.0, 0.6, -0.8), 5.0)
+    camera = scenes._camera(scene, (0, -0.6, 4), (0, -0.6, 0), 60.0)
+    camera.data.type = "ORTHO"
+    camera.data.ortho_scale = 1.0
+    bpy.context.view_layer.update()
+    result = evaluate(bpy.context, EvaluateSettings(
+        bake=BakeSettings(resolution=64, mode="texel", light_model="DISK"), image_px=24,
+        truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
+        light_noise=False))
+    assert result.baked.cycles.error.energy_ratio == pytest.approx(1.0, abs=0.06)
+
+
+def test_a_room_lit_through_a_window_is_baked_where_its_light_lands(addon):
+    # The sun reaches the floor through a window; the roof and the outside wall hold most of
+    # the flux, and their light goes to the sky. Judged at the lit texels against one spot
+    # per texel (before landing.py and the Lambertian reference) the adaptive bake measured
+    # 35 % error and 0.68 of the energy here (96 px, 128 samples); now 9 % and 0.97 (48 px,
+    # 64 samples: 13 % and 0.97, the truth's own noise 11 %).
+    scenes.build_interior()
+    bpy.context.view_layer.update()
+    result = evaluate(bpy.context, EvaluateSettings(
+        bake=BakeSettings(resolution=128, mode="adaptive", light_model="DISK"), image_px=48,
+        truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
+        light_noise=False))
+    assert result.baked.report.lights <= math.ceil(0.02 * result.baked.report.texels)
+    assert result.baked.cycles.error.block_relative_l1 < 0.2
+    assert result.baked.cycles.error.energy_ratio == pytest.approx(1.0, abs=0.1)
 
 
 def test_bad_model_and_target_are_refused(cornell):

@@ -26,7 +26,7 @@ def _room(texel_m=0.05):
 def test_budget_is_kept_and_flux_is_exact_per_light():
     p, n, f, a, t = _room()
     budget = int(0.02 * len(p))
-    lights, error = refine.adaptive_lights(p, n, f, a, t, budget)
+    lights, error = refine.adaptive_lights(p, n, f, a, t, budget, model="DISK")
     assert lights.count == budget
     sums = np.zeros((lights.count, 3))
     np.add.at(sums, lights.labels, f)
@@ -36,14 +36,17 @@ def test_budget_is_kept_and_flux_is_exact_per_light():
     for row in range(lights.count):
         own = p[lights.labels == row]
         assert np.min(np.linalg.norm(own - lights.positions_m[row], axis=1)) == 0.0
-    assert 0.0 < error < 0.05
+    assert 0.0 < error < 0.08
+    # Spots cannot take the Lambertian profile of the reference: they stay further off.
+    assert refine.adaptive_lights(p, n, f, a, t, budget)[1] > 1.5 * error
 
 
 def test_more_lights_lower_the_estimate_and_a_target_stops_early():
     p, n, f, a, t = _room()
-    errors = [refine.adaptive_lights(p, n, f, a, t, budget)[1] for budget in (6, 24, 96)]
+    errors = [refine.adaptive_lights(p, n, f, a, t, budget, model="DISK")[1]
+              for budget in (6, 24, 96)]
     assert errors[0] > errors[1] > errors[2]
-    lights, error = refine.adaptive_lights(p, n, f, a, t, 500, error_target=0.1)
+    lights, error = refine.adaptive_lights(p, n, f, a, t, 500, error_target=0.1, model="DISK")
     assert error <= 0.1 and lights.count < 96
 
 
@@ -63,12 +66,35 @@ def test_deterministic_and_shuffle_stable():
     assert error_moved == pytest.approx(error, rel=1e-9)
 
 
-def test_estimate_is_zero_per_texel_and_large_for_one_light():
+def test_estimate_is_small_for_a_disk_per_texel_and_large_for_one_light():
+    # The reference is one Lambertian emitter per texel: a disk per texel is nearly it, a
+    # spot per texel is off by its 3c^2 - 2c^3 profile, one light for the room far off.
     p, n, f, a, t = _room()
     per_texel = aggregate(np.arange(len(p)), p, n, f, a)
-    assert refine.estimated_error(per_texel, p, n, f, a, t) == pytest.approx(0.0, abs=1e-12)
+    assert refine.estimated_error(per_texel, p, n, f, a, t, "DISK") < 0.01
+    assert refine.estimated_error(per_texel, p, n, f, a, t, "SPOT") > 0.05
     one = aggregate(np.zeros(len(p), dtype=np.int64), p, n, f, a)
-    assert refine.estimated_error(one, p, n, f, a, t) > 0.5
+    assert refine.estimated_error(one, p, n, f, a, t, "DISK") > 0.5
+
+
+def test_landing_rays_follow_the_flux_and_the_cosine_and_ignore_texel_order():
+    p, n, f, a, t = _room()
+    scalar = f.sum(axis=1)
+    key = estimate.position_hash(p)
+    origins, directions = estimate.landing_rays(p, n, scalar, key, 20000, seed=3, lift_m=1e-3)
+    on_wall = np.isclose(origins[:, 1], 3.0 - 1e-3)  # lifted off the wall, towards -y
+    wall_share = scalar[n[:, 1] < 0].sum() / scalar.sum()
+    assert on_wall.mean() == pytest.approx(wall_share, abs=0.01)
+    normal = np.where(on_wall[:, None], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0])
+    cosine = np.einsum("ij,ij->i", directions, normal)
+    assert cosine.min() >= 0.0
+    assert cosine.mean() == pytest.approx(2.0 / 3.0, abs=0.01)  # cosine-weighted: E[cos] = 2/3
+    np.testing.assert_allclose(origins[~on_wall, 2], 1e-3)  # lifted off the floor
+    shuffle = np.random.default_rng(1).permutation(len(p))
+    moved = estimate.landing_rays(p[shuffle], n[shuffle], scalar[shuffle], key[shuffle], 20000,
+                                  seed=3, lift_m=1e-3)
+    np.testing.assert_array_equal(moved[0], origins)
+    np.testing.assert_array_equal(moved[1], directions)
 
 
 def test_irradiance_on_axis_by_hand():

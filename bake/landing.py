@@ -1,0 +1,76 @@
+"""Where the sun's bounce light lands: receivers found by ray casts from the lit texels (bpy).
+
+The rays leave the texels as their reflected light does (estimate.landing_rays); every ray
+that hits geometry within the level gives a receiver: the hit point, with the normal of the
+surface it hit turned towards the light. These steer the adaptive mode's splits and the
+bake's self-estimate (estimate.py). Without them both would judge the lights only at the lit
+texels, which are not where the bounce light lands: in a room lit through a window the
+receivers would be the roof and the sunlit patch, and the walls that the patch lights would
+count for nothing.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from . import estimate
+
+EPSILON_M = 1e-4
+"""Rays start this far along their direction and the texel's normal (float32 positions)."""
+MAX_RAYS = 16384
+"""At most this many rays per set of receivers (about 0.1-0.4 s of ray casts)."""
+
+
+def cast_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, origins: np.ndarray,
+              directions: np.ndarray, distance_m: float):
+    """(hit (r,) bool, locations (r, 3) m, normals (r, 3)) of rays (r, 3) cast in the scene
+    (world space), each starting EPSILON_M along its direction."""
+    hit = np.zeros(len(origins), dtype=bool)
+    locations, normals = np.zeros((len(origins), 3)), np.zeros((len(origins), 3))
+    for row, (origin, direction) in enumerate(zip(origins + directions * EPSILON_M, directions)):
+        found, location, normal, *_ = scene.ray_cast(
+            depsgraph, Vector(origin.tolist()), Vector(direction.tolist()), distance=distance_m)
+        if found:
+            hit[row], locations[row], normals[row] = True, location, normal
+    return hit, locations, normals
+
+
+def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
+                      positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                      origin_m: np.ndarray, count: int, seed: int, distance_m: float):
+    """(positions (m, 3) m relative to origin_m, normals (m, 3)): at most `count` points where
+    the texels' reflected light lands, m < count when fewer of MAX_RAYS rays land.
+
+    positions_m, normals : (n, 3) the texels in world space; flux_w : (n, 3) W; origin_m :
+    (3,) the frame the receivers are returned in (the RSM's origin); distance_m : how far a
+    ray may travel (the level's diagonal). The same texels give the same receivers whatever
+    their order (estimate.landing_rays).
+    """
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    normals = np.asarray(normals, dtype=np.float64)
+    scalar_flux_w = np.asarray(flux_w, dtype=np.float64).sum(axis=1)
+    key = estimate.position_hash(positions_m - np.asarray(origin_m, dtype=np.float64))
+    found_m, found_n = [], []
+    cast, landed, rays = 0, 0, count
+    while landed < count and cast < MAX_RAYS:
+        rays = min(rays, MAX_RAYS - cast)
+        origins, directions = estimate.landing_rays(positions_m, normals, scalar_flux_w, key,
+                                                    rays, seed + cast, lift_m=EPSILON_M)
+        if len(origins) == 0:
+            break
+        hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions,
+                                                distance_m)
+        facing = np.where(np.einsum("ij,ij->i", hit_normals, directions)[:, None] > 0.0,
+                          -hit_normals, hit_normals)
+        found_m.append(locations[hit])
+        found_n.append(facing[hit])
+        landed += int(hit.sum())
+        cast += rays
+        # Enough rays next time for the receivers still missing, at the hit rate so far.
+        rays = max(count - landed, 1) * cast // max(landed, 1)
+    if not found_m:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    receivers_m = np.concatenate(found_m)[:count] - np.asarray(origin_m, dtype=np.float64)
+    return receivers_m, np.concatenate(found_n)[:count]
