@@ -13,8 +13,8 @@ rays land, the receivers are a fixed sample of the lit texels themselves (receiv
 Each light gives a receiver the irradiance of a point emitter of flux Phi with a profile:
     E = Phi / pi * profile(cos_e) * cos_r / (d^2 + r^2 + t^2)
 where r is the light's own radius (0 for a plain spot) and t the texel size, which keeps the
-near field finite the way a texel-sized emitter does. The reference is one Lambertian emitter
-per texel (REFERENCE_OFFSET_TEXELS). A cluster's difference vector is
+near field finite the way a texel-sized emitter does. The reported reference is one Lambertian
+emitter per texel (LAMBERTIAN). A cluster's difference vector is
 its light's irradiance at every receiver minus its texels' (a hash-chosen sample of at most
 SAMPLES_PER_CLUSTER texels carrying the cluster's flux); the estimated error is
     sum_r |sum_c diff_c(r)| / sum_r E_reference(r),
@@ -38,12 +38,24 @@ LANDING_SEED, HELD_OUT_SEED = 11, 12
 """Ray seeds of the steering and of the held-out (reported) landing receivers."""
 MIN_LANDED = 64
 """Fewer landed rays than this (an open level whose light all escapes): texel receivers."""
-REFERENCE_OFFSET_TEXELS = light_models.DISK_OFFSET_TEXELS
-"""The reference is one Lambertian emitter per texel, just off it: what one disk per texel
-emits, which measured far nearer the ground truth than one spot per texel (outdoor, RSM 96:
-8.3 % against 24.6 %). Against it the estimate tracked the measured error of adaptive disk
-bakes (estimated 15.9 / 9.5 / 11.1 %, measured 9.4 / 6.3 / 10.9 % on the interior, Cornell box,
-outdoor blocks); against one spot per texel it had said 39.3 / 11.4 / 19.5 %."""
+LAMBERTIAN = "DISK"
+"""The reported estimate's reference: one Lambertian emitter per texel, just off it (what one
+disk per texel emits), which measured far nearer the ground truth than one spot per texel
+(outdoor, RSM 96: 8.3 % against 24.6 %). Against it the estimate tracked the measured error
+of adaptive disk bakes (estimated 15.9 / 9.5 / 11.1 %, measured 9.4 / 6.3 / 10.9 % on the
+interior, Cornell box, outdoor blocks); against one spot per texel it had said 39.3 / 11.4 /
+19.5 %. The splits steer towards one light per texel of the bake's own model
+(refine.adaptive_label_steps): what that model can reach."""
+
+
+def _reference_rows(positions_m, normals, texel_size_m: float, reference: str):
+    """(positions (s, 3) m, disk (s,) bool) of one light per texel of model `reference`:
+    a Lambertian point just off the texel (DISK) or a plain spot one texel off (SPOT)."""
+    offset = light_models.DISK_OFFSET_TEXELS if reference == LAMBERTIAN else 1.0
+    return (positions_m + normals * (texel_size_m * offset),
+            np.full(len(positions_m), reference == LAMBERTIAN))
+
+
 SAMPLES_PER_CLUSTER = 64
 REFERENCE_SAMPLES = 16384
 _CHUNK_ELEMENTS = 1_000_000  # rows x receivers per kernel call: bounds the work arrays
@@ -138,24 +150,26 @@ def _chunked_irradiance(light_m, direction, flux_w, radius2, disk, rx_m, rx_n, t
 
 
 def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_size_m,
-                         samples: int = REFERENCE_SAMPLES) -> np.ndarray:
-    """One Lambertian emitter per texel (REFERENCE_OFFSET_TEXELS off it): irradiance at the
+                         samples: int = REFERENCE_SAMPLES,
+                         reference: str = LAMBERTIAN) -> np.ndarray:
+    """One light per texel of model `reference` (_reference_rows): irradiance at the
     receivers (m,) W/m², from at most `samples` hash-chosen texels carrying the whole flux.
     flux_w : (n,) W."""
     chosen = np.argsort(key, kind="stable")[:samples]
     scale = flux_w.sum() / max(flux_w[chosen].sum(), 1e-300)
-    n = len(chosen)
-    return _chunked_irradiance(positions_m[chosen] + normals[chosen] * texel_size_m
-                               * REFERENCE_OFFSET_TEXELS,
-                               normals[chosen], flux_w[chosen] * scale, np.zeros(n),
-                               np.ones(n, bool), rx_m, rx_n,
+    rows_m, rows_disk = _reference_rows(positions_m[chosen], normals[chosen], texel_size_m,
+                                        reference)
+    return _chunked_irradiance(rows_m, normals[chosen], flux_w[chosen] * scale,
+                               np.zeros(len(chosen)), rows_disk, rx_m, rx_n,
                                texel_size_m).sum(axis=0)
 
 
 def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.ndarray,
                         direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
-                        model: str, area_m2: np.ndarray, texel_size_m: float) -> np.ndarray:
-    """Difference vectors (k, m) W/m²: cluster light minus its texels at the receivers.
+                        model: str, area_m2: np.ndarray, texel_size_m: float,
+                        reference: str = LAMBERTIAN) -> np.ndarray:
+    """Difference vectors (k, m) W/m²: cluster light minus its texels (each one light of
+    model `reference`) at the receivers.
 
     members : texel indices grouped by cluster, each group in ascending key order;
     starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
@@ -175,14 +189,13 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     radius_m = size_m / 2.0 if model == "DISK" else size_m  # a spot's size is its radius
     is_disk = model == "DISK"
     # Rows: every cluster's light (+), then every sampled texel's own emitter (-).
-    rows_m = np.vstack([light_m + direction * offset_m[:, None],
-                        positions_m[s_members]
-                        + normals[s_members] * texel_size_m * REFERENCE_OFFSET_TEXELS])
+    texel_m, texel_disk = _reference_rows(positions_m[s_members], normals[s_members],
+                                          texel_size_m, reference)
+    rows_m = np.vstack([light_m + direction * offset_m[:, None], texel_m])
     rows_dir = np.vstack([direction, normals[s_members]])
     rows_flux = np.concatenate([cluster_flux, -flux_w[s_members] * scale[s_group]])
     rows_r2 = np.concatenate([radius_m ** 2, np.zeros(len(s_members))])
-    rows_disk = np.concatenate([np.full(k, is_disk),
-                                np.ones(len(s_members), bool)])
+    rows_disk = np.concatenate([np.full(k, is_disk), texel_disk])
     energy = _chunked_irradiance(rows_m, rows_dir, rows_flux, rows_r2, rows_disk, rx_m, rx_n,
                                  texel_size_m)
     # Every group has at least one sample, and groups are contiguous and ascending.

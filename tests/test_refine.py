@@ -37,8 +37,12 @@ def test_budget_is_kept_and_flux_is_exact_per_light():
         own = p[lights.labels == row]
         assert np.min(np.linalg.norm(own - lights.positions_m[row], axis=1)) == 0.0
     assert 0.0 < error < 0.08
-    # Spots cannot take the Lambertian profile of the reference: they stay further off.
-    assert refine.adaptive_lights(p, n, f, a, t, budget)[1] > 1.5 * error
+    # Spots cannot take the Lambertian profile of the reported estimate's reference: they
+    # stay further off it, though their splits aim at one spot per texel and get close.
+    spots, spot_error = refine.adaptive_lights(p, n, f, a, t, budget)
+    assert 0.0 < spot_error < 0.08
+    assert (refine.estimated_error(spots, p, n, f, a, t, "SPOT")
+            > 1.5 * refine.estimated_error(lights, p, n, f, a, t, "DISK"))
 
 
 def test_more_lights_lower_the_estimate_and_a_target_stops_early():
