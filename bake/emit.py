@@ -50,7 +50,8 @@ class LightBatch:
     bounce: int = 1
     light_model: str = "SPOT"
     clearance_m: np.ndarray | None = None
-    """(k,) m a disk adds to its offset to clear its own surface (light_models.geometry)."""
+    """(k,) m an area light adds to its offset to clear its own surface
+    (light_models.geometry)."""
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -134,11 +135,12 @@ def _new_light(name: str) -> bpy.types.Object:
 def _set_cycles_mis(data: bpy.types.Light, use: bool) -> None:
     """Cycles' multiple importance sampling of a light, where Cycles is there to have it.
 
-    Off for the disks: MIS also gathers an area light's light with BSDF rays, and those rays
-    stop at the back of the next disk, which floats a twentieth of a texel over every lit
-    surface. The disks' light then goes missing: a wall of disks lit the floor in front of it
-    6-18 % too dark (far-near), 1 % off once MIS was off (blender-facts.md). Light sampling
-    alone is unbiased; a diffuse receiver of these wide, dim disks loses nothing by it."""
+    Off for the area lights: MIS also gathers an area light's light with BSDF rays, and those
+    rays stop at the back of the area light that floats a twentieth of a texel over every lit
+    surface. Their light then goes missing: a wall of disks lit the floor in front of it 6-18 %
+    too dark (far-near), 1 % off once MIS was off. Light sampling alone is unbiased, and for a
+    rectangle Cycles samples its solid angle, so the near field stays quiet (the model is
+    square for that reason: light_models)."""
     settings = getattr(data, "cycles", None)
     if settings is not None and hasattr(settings, "use_multiple_importance_sampling"):
         settings.use_multiple_importance_sampling = use
@@ -149,12 +151,12 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
            bounce: int, light_type: str, size_m: float, bake_id: int) -> None:
     """Make `ob` the light of one cluster (every field, so a reused light is fresh).
 
-    light_type 'SPOT' (size_m its radius) or 'AREA' (a disk, size_m its diameter)."""
+    light_type 'SPOT' (size_m its radius) or 'AREA' (a square, size_m its side)."""
     if ob.data.type != light_type:
         ob.data.type = light_type
     data = ob.data  # after a type change Blender hands out the new type's struct
     if light_type == "AREA":
-        data.shape = "DISK"
+        data.shape = "SQUARE"
         data.size = size_m
         data.spread = math.pi
     else:
@@ -318,7 +320,7 @@ def apply_intensity(scene: bpy.types.Scene) -> int:
 
 
 def emitted_flux_w(objects: list[bpy.types.Object]) -> np.ndarray:
-    """Flux (3,) W per channel that the given generated lights (spots or disks) emit, read
+    """Flux (3,) W per channel that the given generated lights (spots or area lights) emit, read
     back from Blender."""
     total = np.zeros(3)
     for light_type in ("SPOT", "AREA"):

@@ -37,27 +37,52 @@ def cast_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, origins: n
     return hit, locations, normals
 
 
+def visibility_test(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
+                    origin_m: np.ndarray):
+    """A test (from_m (r, 3), to_m (r, 3)) -> (r,) bool, points relative to origin_m: True
+    where no geometry stands between the two points (ray casts, EPSILON_M short at each
+    end). estimate.Landing.visible."""
+    origin_m = np.asarray(origin_m, dtype=np.float64)
+
+    def visible(from_m: np.ndarray, to_m: np.ndarray) -> np.ndarray:
+        start = np.asarray(from_m, dtype=np.float64) + origin_m
+        offset = np.asarray(to_m, dtype=np.float64) + origin_m - start
+        length = np.linalg.norm(offset, axis=1)
+        clear = np.ones(len(start), dtype=bool)
+        for row in np.flatnonzero(length > 2.0 * EPSILON_M):
+            direction = offset[row] / length[row]
+            found, *_ = scene.ray_cast(
+                depsgraph, Vector((start[row] + direction * EPSILON_M).tolist()),
+                Vector(direction.tolist()), distance=float(length[row] - 2.0 * EPSILON_M))
+            clear[row] = not found
+        return clear
+
+    return visible
+
+
 def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
                       positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
-                      origin_m: np.ndarray, count: int, seed: int, distance_m: float):
-    """(positions (m, 3) m relative to origin_m, normals (m, 3)): at most `count` points where
-    the texels' reflected light lands, m < count when fewer of MAX_RAYS rays land.
+                      origin_m: np.ndarray, count: int, seed: int,
+                      distance_m: float) -> estimate.Landing:
+    """At most `count` points where the texels' reflected light lands (fewer when fewer of
+    MAX_RAYS rays land), relative to origin_m, with a visibility test in the same frame.
 
     positions_m, normals : (n, 3) the texels in world space; flux_w : (n, 3) W; origin_m :
     (3,) the frame the receivers are returned in (the RSM's origin); distance_m : how far a
     ray may travel (the level's diagonal). The same texels give the same receivers whatever
-    their order (estimate.landing_rays).
+    their order (estimate.landing_rays); Landing.sources index the texels as given.
     """
+    origin_m = np.asarray(origin_m, dtype=np.float64)
     positions_m = np.asarray(positions_m, dtype=np.float64)
     normals = np.asarray(normals, dtype=np.float64)
     scalar_flux_w = np.asarray(flux_w, dtype=np.float64).sum(axis=1)
-    key = estimate.position_hash(positions_m - np.asarray(origin_m, dtype=np.float64))
-    found_m, found_n = [], []
+    key = estimate.position_hash(positions_m - origin_m)
+    found_m, found_n, found_source = [], [], []
     cast, landed, rays = 0, 0, count
     while landed < count and cast < MAX_RAYS:
         rays = min(rays, MAX_RAYS - cast)
-        origins, directions = estimate.landing_rays(positions_m, normals, scalar_flux_w, key,
-                                                    rays, seed + cast, lift_m=EPSILON_M)
+        origins, directions, sources = estimate.landing_rays(
+            positions_m, normals, scalar_flux_w, key, rays, seed + cast, lift_m=EPSILON_M)
         if len(origins) == 0:
             break
         hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions,
@@ -66,11 +91,14 @@ def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
                           -hit_normals, hit_normals)
         found_m.append(locations[hit])
         found_n.append(facing[hit])
+        found_source.append(sources[hit])
         landed += int(hit.sum())
         cast += rays
         # Enough rays next time for the receivers still missing, at the hit rate so far.
         rays = max(count - landed, 1) * cast // max(landed, 1)
+    test = visibility_test(scene, depsgraph, origin_m)
     if not found_m:
-        return np.zeros((0, 3)), np.zeros((0, 3))
-    receivers_m = np.concatenate(found_m)[:count] - np.asarray(origin_m, dtype=np.float64)
-    return receivers_m, np.concatenate(found_n)[:count]
+        return estimate.Landing(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, np.int64), test)
+    return estimate.Landing(np.concatenate(found_m)[:count] - origin_m,
+                            np.concatenate(found_n)[:count],
+                            np.concatenate(found_source)[:count], test)

@@ -3,9 +3,13 @@
 No bpy here. Two models (blender-facts.md, "Light units"):
   * SPOT: 180 deg spot, blend 1, radius 0, power 4 x flux, one texel off the surface (the
     thesis's reflective spotlight; glTF KHR_lights_punctual takes it as it is);
-  * DISK: a disk area light of the cluster's area, power = flux: an exact Lambertian emitter
-    of the cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a small
-    fraction of a texel off the surface.
+  * AREA: a square area light of the cluster's area, power = flux: an exact Lambertian
+    emitter of the cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a
+    small fraction of a texel off the surface. Square, not disk: Cycles samples a rectangle
+    by its solid angle and a disk by its area, and with MIS off (emit._set_cycles_mis) the
+    disks' near field was full of fireflies (monastery, 512 samples: the lights' render
+    noise 20.7 %; adaptive bakes at RSM 128, square against disk: Cornell box 5.0 / 6.6 %,
+    interior 9.2 / 8.2 %, outdoor 8.3 / 9.4 %, monastery 46.6 / 60.2 % error).
 A third, the spot with the radius of the cluster's disk and that far off its surface, lost
 to both on every suite scene (README "Light models and error-driven clustering") and was
 removed.
@@ -17,21 +21,21 @@ import numpy as np
 
 from .units import SPOT_180_POWER_PER_FLUX, spot_power_and_color
 
-LIGHT_MODELS = ("SPOT", "DISK")
+LIGHT_MODELS = ("SPOT", "AREA")
 
 POWER_PER_FLUX = {"SPOT": SPOT_180_POWER_PER_FLUX, "AREA": 1.0}
 """Blender power (W) per watt of emitted flux by light type: a 180 deg / blend-1 spot emits a
 quarter of its power; an area light of spread 180 deg emits its power."""
 
-DISK_OFFSET_TEXELS = 0.05
-"""A disk sits this many texels off its surface: enough to clear it in float32 at 20 km
+AREA_OFFSET_TEXELS = 0.05
+"""An area light sits this many texels off its surface: enough to clear it in float32 at 20 km
 (texels of 0.1 m: 5 mm against 2 mm steps), close enough to light its contacts."""
 
 
 def blender_type(model: str) -> str:
     """The Blender light type ('SPOT' or 'AREA') of a model."""
     check(model)
-    return "AREA" if model == "DISK" else "SPOT"
+    return "AREA" if model == "AREA" else "SPOT"
 
 
 def check(model: str) -> str:
@@ -40,9 +44,14 @@ def check(model: str) -> str:
     return model
 
 
-def disk_radius_m(area_m2: np.ndarray) -> np.ndarray:
+def equal_area_radius_m(area_m2: np.ndarray) -> np.ndarray:
     """Radius (k,) m of a disk of the clusters' surface area (k,) m²."""
     return np.sqrt(np.maximum(np.asarray(area_m2, dtype=np.float64), 0.0) / np.pi)
+
+
+def square_side_m(area_m2: np.ndarray) -> np.ndarray:
+    """Side (k,) m of a square of the clusters' surface area (k,) m²."""
+    return np.sqrt(np.maximum(np.asarray(area_m2, dtype=np.float64), 0.0))
 
 
 def power_and_color(model: str, flux_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -64,21 +73,21 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
              clearance_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per light: (offset along its normal (k,) m, Blender size (k,) m).
 
-    Size is the spot's radius (shadow_soft_size, 0) for spots and the disk's diameter for DISK.
-    clearance_m : (k,) m a disk must add to clear its own surface (refine.disk_clearance_m);
-    a spot is a point one texel off and needs none.
+    Size is the spot's radius (shadow_soft_size, 0) for spots and the square's side for AREA.
+    clearance_m : (k,) m an area light must add to clear its own surface
+    (refine.area_clearance_m); a spot is a point one texel off and needs none.
     """
     area_m2 = np.asarray(area_m2, dtype=np.float64)
     check(model)
     if model == "SPOT":
         return np.full(len(area_m2), texel_size_m), np.zeros(len(area_m2))
-    offset = np.full(len(area_m2), DISK_OFFSET_TEXELS * texel_size_m)
+    offset = np.full(len(area_m2), AREA_OFFSET_TEXELS * texel_size_m)
     if clearance_m is not None:
         offset = offset + clearance_m
-    return offset, 2.0 * disk_radius_m(area_m2)
+    return offset, square_side_m(area_m2)
 
 
 def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:
     """Intensity relative to on-axis at cos_theta (any shape), 0 behind the light."""
     c = np.clip(cos_theta, 0.0, 1.0)
-    return c if model == "DISK" else c * c * (3.0 - 2.0 * c)
+    return c if model == "AREA" else c * c * (3.0 - 2.0 * c)

@@ -329,8 +329,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
             light_model=settings.light_model,
-            clearance_m=refine.disk_clearance_m(lights, local_m, rsm.normals)
-            if settings.light_model == "DISK" else None))
+            clearance_m=refine.area_clearance_m(lights, local_m, rsm.normals)
+            if settings.light_model == "AREA" else None))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,

@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import estimate
+from . import estimate, light_models
 from .clustering import AggregateLights, aggregate
 from .decisions import Decision
 
@@ -47,8 +47,8 @@ class _Texels:
     def __init__(self, positions_m, normals, flux_w, area_m2, texel_size_m,
                  held_out: bool = False, receivers: int | None = None, landing=None,
                  reference: str = estimate.LAMBERTIAN):
-        """landing : (positions (m, 3) m, normals (m, 3)) where the bounce light lands
-        (landing.py), in the texels' frame, or None: the texels are the receivers.
+        """landing : estimate.Landing, where the bounce light lands (landing.py), in the
+        texels' frame, or None: the texels are the receivers.
         receivers : at most this many receivers (default estimate.RECEIVERS /
         HELD_OUT_RECEIVERS). reference : the model of the one light per texel compared
         against (estimate.LAMBERTIAN or "SPOT")."""
@@ -60,12 +60,14 @@ class _Texels:
         self.scalar_flux_w = self.flux_w.sum(axis=1)
         self.texel_size_m = float(texel_size_m)
         self.key = estimate.position_hash(self.positions_m)
-        self.landed = landing is not None and len(landing[0]) >= estimate.MIN_LANDED
-        if self.landed:
+        self.landing = None
+        if landing is not None and len(landing) >= estimate.MIN_LANDED:
             count = receivers or (estimate.HELD_OUT_RECEIVERS if held_out
                                   else estimate.RECEIVERS)
-            self.rx_m = np.asarray(landing[0], dtype=np.float64)[:count]
-            self.rx_n = np.asarray(landing[1], dtype=np.float64)[:count]
+            self.landing = replace(landing, positions_m=landing.positions_m[:count],
+                                   normals=landing.normals[:count],
+                                   sources=landing.sources[:count])
+            self.rx_m, self.rx_n = self.landing.positions_m, self.landing.normals
         else:
             self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals,
                                                       self.key, receivers, held_out=held_out)
@@ -102,10 +104,23 @@ class _Texels:
     def differences(self, members, starts, model: str) -> np.ndarray:
         anchor, normal = self.anchors(members, starts)
         area = np.add.reduceat(self.area_m2[members], starts)
+        return self.cluster_differences(members, starts, self.positions_m[anchor], normal,
+                                        area, model)
+
+    def cluster_differences(self, members, starts, light_m, direction, area_m2, model: str,
+                            reference: str | None = None) -> np.ndarray:
+        """estimate.cluster_differences of lights on their surface at light_m (k, 3), each
+        dimmed by the share of its texels' landing receivers that it cannot see."""
+        visibility = None
+        if self.landing is not None:
+            offset_m, _ = light_models.geometry(model, area_m2, self.texel_size_m)
+            visibility = estimate.cluster_visibility(
+                self.landing, members, starts, light_m + direction * offset_m[:, None],
+                len(self.positions_m))
         return estimate.cluster_differences(
-            members, starts, self.positions_m[anchor], normal, self.positions_m, self.normals,
-            self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area, self.texel_size_m,
-            self.reference_model)
+            members, starts, light_m, direction, self.positions_m, self.normals,
+            self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area_m2,
+            self.texel_size_m, reference or self.reference_model, visibility)
 
 
 def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
@@ -150,8 +165,9 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     clustering.cluster; texel_size_m : the RSM's texel edge, m; budget >= 1 lights;
     error_target : stop splitting once the estimated error (a fraction) is at most this;
     0 spends the whole budget. model : the light model the estimate assumes.
-    landing : receivers where the bounce light lands (positions (m, 3) m, normals (m, 3)) in
-    the texels' frame (landing.py, seed estimate.LANDING_SEED); None: the texels.
+    landing : estimate.Landing, receivers where the bounce light lands in the texels' frame
+    (landing.py, seed estimate.LANDING_SEED), with or without a visibility test; None: the
+    texels.
     The splits aim at one light per texel of the same model (spots at one spot per texel:
     outdoor blocks, RSM 128, 26.3 % against 30.3 % aimed at Lambertian emitters; Cornell box,
     interior, monastery within a point either way), the reported estimate at Lambertian ones.
@@ -275,11 +291,8 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         ids = found[pick]
         share = float(lights.flux_w[ids].sum() / max(lights.flux_w.sum(), 1e-300))
     members, starts, found = texels.groups(labels, ids)
-    light_m = lights.positions_m[found]
-    diffs = estimate.cluster_differences(
-        members, starts, light_m, lights.directions[found], texels.positions_m,
-        texels.normals, texels.scalar_flux_w, texels.key, texels.rx_m, texels.rx_n, model,
-        lights.area_m2[found], texels.texel_size_m)
+    diffs = texels.cluster_differences(members, starts, lights.positions_m[found],
+                                       lights.directions[found], lights.area_m2[found], model)
     return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)
 
 
@@ -300,16 +313,18 @@ def budget_decision(report) -> Decision:
                  "light_model": settings["light_model"]})
 
 
-def disk_clearance_m(lights: AggregateLights, positions_m: np.ndarray,
+def area_clearance_m(lights: AggregateLights, positions_m: np.ndarray,
                      normals: np.ndarray) -> np.ndarray:
-    """(k,) m a disk of each light's area must rise above its position to clear its surface.
+    """(k,) m a square area light of each light's area must rise above its position to clear
+    its surface.
 
-    A disk's axis is its texels' mean normal, which can tilt against the surface it sits on
-    (a cluster that reaches round an edge or over a rough roof); a disk of radius R then cuts
-    through that surface and lights it from the wrong side (measured: bright ellipses on the
-    Cornell box's walls). Clearance: R times the sine of the angle between the disk's axis
-    and the normal of the texel it sits on (its nearest). Raising it over the highest of its
-    texels as well measured worse (monastery 55.6% against 39.5%).
+    Its axis is its texels' mean normal, which can tilt against the surface it sits on (a
+    cluster that reaches round an edge or over a rough roof); tilted, it cuts through that
+    surface and lights it from the wrong side (measured with disks: bright ellipses on the
+    Cornell box's walls). Clearance: the square's half-diagonal times the sine of the angle
+    between its axis and the normal of the texel it sits on (its nearest), whatever way the
+    square turns. Raising it over the highest of its texels as well measured worse with disks
+    (monastery 55.6% against 39.5%).
     positions_m, normals : (n, 3) of the texels lights.labels index, in the lights' frame.
     """
     if lights.count == 0:
@@ -320,4 +335,4 @@ def disk_clearance_m(lights: AggregateLights, positions_m: np.ndarray,
     starts = np.flatnonzero(np.diff(lights.labels[order], prepend=-1))
     under = normals[order[starts]]  # every light has texels: one row per light, in order
     sine = np.linalg.norm(np.cross(lights.directions, under), axis=1)
-    return np.sqrt(np.maximum(lights.area_m2, 0.0) / np.pi) * sine
+    return light_models.square_side_m(lights.area_m2) / np.sqrt(2.0) * sine

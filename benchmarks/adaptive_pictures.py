@@ -1,10 +1,10 @@
 """One picture of the suite: per scene a row of ground truth | thesis defaults | adaptive
-spots | adaptive disks, cut from the evaluations' side_by_side.png (truth | per texel (black
+spots | adaptive area lights, cut from the evaluations' side_by_side.png (truth | per texel (black
 when skipped) | baked, 4 px gaps).
 
 Run after the evaluations of README "Light models and error-driven clustering":
     .venv/bin/python benchmarks/adaptive_pictures.py [--out docs/images/adaptive_suite.png]
-reading out/eval/<scene>_<thesis_spot|adaptive_spot|adaptive_disk>/side_by_side.png.
+reading out/eval/<scene>_<thesis_spot|adaptive_spot|adaptive_area>/side_by_side.png.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from indirect_spotlights.bake import png  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GAP = 4
-RUNS = ("thesis_spot", "adaptive_spot", "adaptive_disk")
+RUNS = ("thesis_spot", "adaptive_spot", "adaptive_area")
 
 
 def panels(path):

@@ -72,10 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_light_model_options(parser) -> None:
-    parser.add_argument("--light-model", choices=("spot", "disk"), default=None,
-                        help="light of each cluster: 180-degree spot or a disk area light of "
-                             "the cluster's area (default: the scene's setting for bake, spot "
-                             "for evaluate)")
+    parser.add_argument("--light-model", choices=("spot", "area"), default=None,
+                        help="light of each cluster: 180-degree spot or a square area light "
+                             "of the cluster's area (default: the scene's setting for bake, "
+                             "spot for evaluate)")
     parser.add_argument("--error-target", type=float, default=0.0,
                         help="adaptive mode: stop adding lights once the estimated error "
                              "against one light per texel is this fraction (default 0: spend "

@@ -86,8 +86,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     light_model: EnumProperty(
         name="Light Model",
         items=[("SPOT", "Spot", "180-degree spot one texel off the surface; glTF exports it"),
-               ("DISK", "Disk", "Disk area light of the cluster's area: exact Lambertian; "
-                                "glTF has no area lights")],
+               ("AREA", "Area", "Square area light of the cluster's area: exact "
+                                "Lambertian; glTF has no area lights")],
         default="SPOT")
     error_target: FloatProperty(
         name="Error Target", default=0.0, min=0.0, max=0.99, subtype="FACTOR",

@@ -51,38 +51,38 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
         report.estimated_error, rel=1e-6)
 
 
-def test_disk_model_emits_area_lights_of_power_flux_and_switches_back(cornell):
+def test_area_model_emits_square_lights_of_power_flux_and_switches_back(cornell):
     report = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=20,
-                                            light_model="DISK"))
-    disks = _lights(cornell)
-    assert report.lights == len(disks) == 20
-    for ob in disks:
+                                            light_model="AREA"))
+    areas = _lights(cornell)
+    assert report.lights == len(areas) == 20
+    for ob in areas:
         tag = ob.indirect_spotlight
-        assert ob.data.type == "AREA" and ob.data.shape == "DISK"
+        assert ob.data.type == "AREA" and ob.data.shape == "SQUARE"
         assert ob.data.energy == pytest.approx(max(tag.flux_w), rel=1e-6)
-        assert ob.data.size == pytest.approx(2.0 * math.sqrt(tag.area_m2 / math.pi), rel=1e-5)
+        assert ob.data.size == pytest.approx(math.sqrt(tag.area_m2), rel=1e-5)
         assert not ob.data.cycles.use_multiple_importance_sampling
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
-    # Bounce intensity re-powers disks by their own units.
+    # Bounce intensity re-powers area lights by their own units.
     cornell.indirect_spotlights.bounce_intensity = 2.0
-    ob = disks[0]
+    ob = areas[0]
     assert ob.data.energy == pytest.approx(2.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
     cornell.indirect_spotlights.bounce_intensity = 1.0
     # A spot re-bake turns the same light objects back into 180-degree spots.
     bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_budget=20))
     spots = _lights(cornell)
-    assert [ob.name for ob in spots] == [ob.name for ob in disks]
+    assert [ob.name for ob in spots] == [ob.name for ob in areas]
     for ob in spots:
         assert ob.data.type == "SPOT" and ob.data.spot_size == pytest.approx(math.pi)
         assert ob.data.energy == pytest.approx(4.0 * max(ob.indirect_spotlight.flux_w), rel=1e-6)
         assert ob.data.cycles.use_multiple_importance_sampling
 
 
-def test_disks_over_a_lit_floor_light_the_floor_as_cycles_does(addon):
+def test_area_lights_over_a_lit_floor_light_the_floor_as_cycles_does(addon):
     # A sunlit wall on a sunlit floor, seen from above close to the wall: every floor point
-    # lies under a disk of the floor's own bake. With Cycles' MIS on for the disks the floor
-    # measured 14-18 % darker than the ground truth here (BSDF rays stop at the back of the
-    # disk overhead); with MIS off, within the noise.
+    # lies under an area light of the floor's own bake. With Cycles' MIS on for them (areas
+    # then) the floor measured 14-18 % darker than the ground truth here (BSDF rays stop at
+    # the back of the light overhead); with MIS off, within the noise.
     scene = scenes._reset((1, 1))
     grey = scenes.diffuse_material("Grey floor", (0.3, 0.3, 0.3))
     white = scenes.diffuse_material("White wall", (0.8, 0.8, 0.8))
@@ -94,7 +94,7 @@ def test_disks_over_a_lit_floor_light_the_floor_as_cycles_does(addon):
     camera.data.ortho_scale = 1.0
     bpy.context.view_layer.update()
     result = evaluate(bpy.context, EvaluateSettings(
-        bake=BakeSettings(resolution=64, mode="texel", light_model="DISK"), image_px=24,
+        bake=BakeSettings(resolution=64, mode="texel", light_model="AREA"), image_px=24,
         truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
         light_noise=False))
     assert result.baked.cycles.error.energy_ratio == pytest.approx(1.0, abs=0.06)
@@ -109,7 +109,7 @@ def test_a_room_lit_through_a_window_is_baked_where_its_light_lands(addon):
     scenes.build_interior()
     bpy.context.view_layer.update()
     result = evaluate(bpy.context, EvaluateSettings(
-        bake=BakeSettings(resolution=128, mode="adaptive", light_model="DISK"), image_px=48,
+        bake=BakeSettings(resolution=128, mode="adaptive", light_model="AREA"), image_px=48,
         truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
         light_noise=False))
     assert result.baked.report.lights <= math.ceil(0.02 * result.baked.report.texels)
@@ -125,17 +125,17 @@ def test_bad_model_and_target_are_refused(cornell):
     assert not emit.generated_lights(cornell)
 
 
-def test_command_line_adaptive_disk_bake_reports_its_estimate(cornell, tmp_path, capsys):
+def test_command_line_adaptive_area_bake_reports_its_estimate(cornell, tmp_path, capsys):
     path = str(tmp_path / "cornell.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     output, report = str(tmp_path / "baked.blend"), str(tmp_path / "report.json")
     code = cli.execute_cli(["bake", "--output", output, "--json", report, "--resolution", "64",
-                            "--mode", "adaptive", "--light-model", "disk",
+                            "--mode", "adaptive", "--light-model", "area",
                             "--error-target", "0.15"])
     assert code == 0
     assert "estimated error against one light per texel" in capsys.readouterr().err
     with open(report, encoding="utf-8") as stream:
         data = json.load(stream)
-    assert data["settings"]["light_model"] == "DISK" and data["settings"]["mode"] == "adaptive"
+    assert data["settings"]["light_model"] == "AREA" and data["settings"]["mode"] == "adaptive"
     assert 0.0 < data["estimated_error"] and "estimated_error" in data["suns"][0]
     assert cli.execute_cli(["bake", "--output", output, "--light-model", "cone"]) != 0

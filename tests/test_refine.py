@@ -26,7 +26,7 @@ def _room(texel_m=0.05):
 def test_budget_is_kept_and_flux_is_exact_per_light():
     p, n, f, a, t = _room()
     budget = int(0.02 * len(p))
-    lights, error = refine.adaptive_lights(p, n, f, a, t, budget, model="DISK")
+    lights, error = refine.adaptive_lights(p, n, f, a, t, budget, model="AREA")
     assert lights.count == budget
     sums = np.zeros((lights.count, 3))
     np.add.at(sums, lights.labels, f)
@@ -42,15 +42,15 @@ def test_budget_is_kept_and_flux_is_exact_per_light():
     spots, spot_error = refine.adaptive_lights(p, n, f, a, t, budget)
     assert 0.0 < spot_error < 0.08
     assert (refine.estimated_error(spots, p, n, f, a, t, "SPOT")
-            > 1.5 * refine.estimated_error(lights, p, n, f, a, t, "DISK"))
+            > 1.5 * refine.estimated_error(lights, p, n, f, a, t, "AREA"))
 
 
 def test_more_lights_lower_the_estimate_and_a_target_stops_early():
     p, n, f, a, t = _room()
-    errors = [refine.adaptive_lights(p, n, f, a, t, budget, model="DISK")[1]
+    errors = [refine.adaptive_lights(p, n, f, a, t, budget, model="AREA")[1]
               for budget in (6, 24, 96)]
     assert errors[0] > errors[1] > errors[2]
-    lights, error = refine.adaptive_lights(p, n, f, a, t, 500, error_target=0.1, model="DISK")
+    lights, error = refine.adaptive_lights(p, n, f, a, t, 500, error_target=0.1, model="AREA")
     assert error <= 0.1 and lights.count < 96
 
 
@@ -70,22 +70,24 @@ def test_deterministic_and_shuffle_stable():
     assert error_moved == pytest.approx(error, rel=1e-9)
 
 
-def test_estimate_is_small_for_a_disk_per_texel_and_large_for_one_light():
-    # The reference is one Lambertian emitter per texel: a disk per texel is nearly it, a
-    # spot per texel is off by its 3c^2 - 2c^3 profile, one light for the room far off.
+def test_estimate_is_small_for_an_area_light_per_texel_and_large_for_one_light():
+    # The reference is one Lambertian emitter per texel: an area light per texel is nearly
+    # it, a spot per texel is off by its 3c^2 - 2c^3 profile, one light for the room far off.
     p, n, f, a, t = _room()
     per_texel = aggregate(np.arange(len(p)), p, n, f, a)
-    assert refine.estimated_error(per_texel, p, n, f, a, t, "DISK") < 0.01
+    assert refine.estimated_error(per_texel, p, n, f, a, t, "AREA") < 0.01
     assert refine.estimated_error(per_texel, p, n, f, a, t, "SPOT") > 0.05
     one = aggregate(np.zeros(len(p), dtype=np.int64), p, n, f, a)
-    assert refine.estimated_error(one, p, n, f, a, t, "DISK") > 0.5
+    assert refine.estimated_error(one, p, n, f, a, t, "AREA") > 0.5
 
 
 def test_landing_rays_follow_the_flux_and_the_cosine_and_ignore_texel_order():
     p, n, f, a, t = _room()
     scalar = f.sum(axis=1)
     key = estimate.position_hash(p)
-    origins, directions = estimate.landing_rays(p, n, scalar, key, 20000, seed=3, lift_m=1e-3)
+    origins, directions, picked = estimate.landing_rays(p, n, scalar, key, 20000, seed=3,
+                                                        lift_m=1e-3)
+    np.testing.assert_allclose(origins, p[picked] + n[picked] * 1e-3)
     on_wall = np.isclose(origins[:, 1], 3.0 - 1e-3)  # lifted off the wall, towards -y
     wall_share = scalar[n[:, 1] < 0].sum() / scalar.sum()
     assert on_wall.mean() == pytest.approx(wall_share, abs=0.01)
@@ -99,6 +101,7 @@ def test_landing_rays_follow_the_flux_and_the_cosine_and_ignore_texel_order():
                                   seed=3, lift_m=1e-3)
     np.testing.assert_array_equal(moved[0], origins)
     np.testing.assert_array_equal(moved[1], directions)
+    np.testing.assert_array_equal(shuffle[moved[2]], picked)
 
 
 def test_irradiance_on_axis_by_hand():
@@ -111,23 +114,23 @@ def test_irradiance_on_axis_by_hand():
     # At 60 degrees off axis the spot's profile 3c^2 - 2c^3 gives 0.5, the disk's c 0.5 too;
     # at cos 0.25 the spot gives 0.15625 against the disk's 0.25.
     assert light_models.profile("SPOT", np.array(0.25)) == pytest.approx(0.15625)
-    assert light_models.profile("DISK", np.array(0.25)) == pytest.approx(0.25)
+    assert light_models.profile("AREA", np.array(0.25)) == pytest.approx(0.25)
 
 
 def test_light_models_power_size_and_offset():
     flux = np.array([[2.0, 1.0, 0.5], [0.0, 0.0, 0.0]])
-    for model, per_flux in (("SPOT", 4.0), ("DISK", 1.0)):
+    for model, per_flux in (("SPOT", 4.0), ("AREA", 1.0)):
         power, color = light_models.power_and_color(model, flux)
         np.testing.assert_allclose(power, [per_flux * 2.0, 0.0])
         back = light_models.flux_of(light_models.blender_type(model), power, color)
         np.testing.assert_allclose(back, flux)
-    area = np.array([np.pi, 1e-4])  # radius 1 m and 5.6 mm
+    area = np.array([4.0, 1e-4])  # squares of 2 m and 1 cm
     offset, size = light_models.geometry("SPOT", area, 0.1)
     np.testing.assert_allclose(offset, 0.1)
     np.testing.assert_allclose(size, 0.0)
-    offset, size = light_models.geometry("DISK", area, 0.1)
+    offset, size = light_models.geometry("AREA", area, 0.1)
     np.testing.assert_allclose(offset, 0.005)
-    np.testing.assert_allclose(size, [2.0, 2.0 * np.sqrt(1e-4 / np.pi)])
+    np.testing.assert_allclose(size, [2.0, 0.01])
     with pytest.raises(ValueError, match="unknown light model"):
         light_models.geometry("CONE", area, 0.1)
 
@@ -138,16 +141,16 @@ def test_bad_budget_is_refused():
         refine.adaptive_lights(p, n, f, a, t, 0)
 
 
-def test_a_tilted_disk_rises_by_radius_times_sine():
+def test_a_tilted_area_light_rises_by_half_diagonal_times_sine():
     p, n, f, a, t = _room()
     labels = np.zeros(len(p), dtype=np.int64)
     floor = n[:, 2] > 0.5
     lights = refine.anchored(aggregate(labels[floor], p[floor], n[floor], f[floor], a[floor]),
                              p[floor], n[floor], t)
-    assert refine.disk_clearance_m(lights, p[floor], n[floor]) == pytest.approx([0.0], abs=1e-12)
+    assert refine.area_clearance_m(lights, p[floor], n[floor]) == pytest.approx([0.0], abs=1e-12)
     # Floor and wall in one light: its axis tilts 45 degrees-ish off the floor it sits on.
     both = refine.anchored(aggregate(labels, p, n, f, a), p, n, t)
-    radius = np.sqrt(both.area_m2[0] / np.pi)
+    half_diagonal = np.sqrt(both.area_m2[0] / 2.0)
     sine = np.linalg.norm(np.cross(both.directions[0], [0.0, 0.0, 1.0]))
-    assert refine.disk_clearance_m(both, p, n) == pytest.approx([radius * sine], rel=1e-9)
+    assert refine.area_clearance_m(both, p, n) == pytest.approx([half_diagonal * sine], rel=1e-9)
     assert 0.3 < sine < 0.6
