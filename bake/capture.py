@@ -245,12 +245,44 @@ def _seen_by_the_sun(objects: list[bpy.types.Object]):
             setattr(ob, name, value)
 
 
+def make_black(world: bpy.types.World) -> bpy.types.World:
+    """Make `world` emit nothing in every supported Blender. From 5.0 a new world always has
+    a node tree whose Background (0.05 grey) lights the scene, and use_nodes = False no
+    longer turns it off: renders made "without sky" then carried sky light (Blender 5.3,
+    Cornell box: further-bounce cameras 1.47x the light their lights landed, EEVEE 1.4x)."""
+    world.color = (0.0, 0.0, 0.0)
+    if bpy.app.version < (5, 0, 0):
+        world.use_nodes = False
+    if world.node_tree is not None:
+        for node in world.node_tree.nodes:
+            if node.type == "BACKGROUND":
+                node.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+                node.inputs["Strength"].default_value = 0.0
+    return world
+
+
+@contextlib.contextmanager
+def black_world(scene: bpy.types.Scene, name: str):
+    """Give `scene` (a temporary copy) a world of its own that emits nothing, and no view
+    layer world override; the world is removed on leaving."""
+    world = make_black(bpy.data.worlds.new(f"IndirectSpotlights {name} world"))
+    try:
+        scene.world = world
+        for layer in scene.view_layers:
+            if hasattr(layer, "world_override"):  # Blender 4.5+
+                layer.world_override = None
+        yield world
+    finally:
+        bpy.data.worlds.remove(world)
+
+
 @contextlib.contextmanager
 def temporary_render_scene(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
                            origin_m: np.ndarray, name: str):
     """A temporary copy of `scene` that renders only the geometry of `view_layer`, through
     one collection instance moved by -origin_m (exact in float32: render_origin), with every
-    lamp left out. Yields the scene; callers link their camera and lights into its top
+    lamp left out and a black world (the sky's light is not the sun's bounce). Yields the
+    scene; callers link their camera and lights into its top
     collection, at positions relative to origin_m. The copy, its helpers and whatever the
     caller linked into it are removed on leaving, however that happens; the user's scene is
     only read."""
@@ -271,7 +303,7 @@ def temporary_render_scene(scene: bpy.types.Scene, view_layer: bpy.types.ViewLay
         instancer.instance_collection = content
         instancer.location = (-np.asarray(origin_m, dtype=np.float64)).tolist()
         temp_scene.collection.objects.link(instancer)
-        with _seen_by_the_sun(geometry):
+        with _seen_by_the_sun(geometry), black_world(temp_scene, name):
             yield temp_scene
     finally:
         added = [ob for ob in temp_scene.collection.objects if ob != instancer]

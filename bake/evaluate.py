@@ -149,12 +149,8 @@ def evaluation_scene(scene: bpy.types.Scene):
     data, collection, world, the scene) is removed on leaving, however that happens.
     """
     temp = scene.copy()
-    world = bpy.data.worlds.new("IndirectSpotlights evaluate world")
     try:
         temp.name = "IndirectSpotlights evaluate"
-        world.color = (0.0, 0.0, 0.0)
-        world.use_nodes = False
-        temp.world = world
         for child in list(temp.collection.children):
             if any(emit.is_generated(ob) for ob in child.all_objects):
                 temp.collection.children.unlink(child)
@@ -168,14 +164,11 @@ def evaluation_scene(scene: bpy.types.Scene):
         # The copy starts with no bake of its own: the user's records of kept and deleted
         # lights would otherwise keep their surfaces out of the evaluated bake.
         temp.indirect_spotlights.sources.clear()
-        for layer in temp.view_layers:
-            if hasattr(layer, "world_override"):  # Blender 4.5+
-                layer.world_override = None
-        yield temp
+        with capture.black_world(temp, "evaluate"):
+            yield temp
     finally:
         _remove_baked(temp)
         bpy.data.scenes.remove(temp)
-        bpy.data.worlds.remove(world)
 
 
 def _remove_baked(temp: bpy.types.Scene) -> None:

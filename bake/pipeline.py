@@ -354,12 +354,6 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                                                clearance_m=None)
                            for item in further.bounces)
             decisions.extend(further.decisions)
-            if bpy.app.version >= (5, 0, 0) and further.bounces:
-                decisions.append(Decision(
-                    "further-bounce check", "unverified on Blender 5.x",
-                    "on 5.3 the bounce cameras measured 1.47x the light the bounce lights land "
-                    "in the Cornell box test (0.8-1.0 on 4.x); bake further bounces with 4.x",
-                    {"sun": sun.name, "blender_version": bpy.app.version_string}).as_dict())
             flux_texels += further.flux_texels_w
             texels += further.texels
             sun_figures[-1]["bounces"] = further.figures

@@ -12,6 +12,8 @@ import os
 import bpy
 from mathutils import Vector
 
+from ..bake.capture import make_black
+
 OBJ_PATH = os.path.join(os.path.dirname(__file__), "cornell_box", "CornellBox-Original.obj")
 
 # Travels in through the open front (-Y after import), down onto the floor, the back wall and
@@ -50,7 +52,6 @@ def build(sun_direction=SUN_DIRECTION, sun_strength=SUN_STRENGTH_W_M2) -> bpy.ty
     scene.collection.objects.link(camera)
     scene.camera = camera
 
-    world = bpy.data.worlds.new("Black")
-    world.color = (0.0, 0.0, 0.0)
+    world = make_black(bpy.data.worlds.new("Black"))
     scene.world = world
     return scene

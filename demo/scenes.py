@@ -13,6 +13,8 @@ import math
 import bpy
 from mathutils import Vector
 
+from ..bake.capture import make_black
+
 
 def diffuse_material(name: str, rgb) -> bpy.types.Material:
     """A pure Diffuse BSDF: its Diffuse Color pass is exactly `rgb`."""
@@ -45,8 +47,7 @@ def box(scene, name: str, low, high, material) -> bpy.types.Object:
 def _reset(resolution=(1, 1)) -> bpy.types.Scene:
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    world = bpy.data.worlds.new("Black")
-    world.color = (0.0, 0.0, 0.0)
+    world = make_black(bpy.data.worlds.new("Black"))
     scene.world = world
     scene.render.resolution_x, scene.render.resolution_y = (1000 * resolution[0],
                                                             1000 * resolution[1])

@@ -59,10 +59,8 @@ def test_cornell_box_with_two_bounces_emits_bounce_2_lights_carrying_the_reflect
     # cameras saw received less than the share that hits geometry (what they missed).
     flux_1 = emit.baked_flux_w(scene, lights[1]).sum()
     assert figures["emitted_w"] == pytest.approx(flux_1, rel=1e-5)
-    if bpy.app.version < (5, 0, 0):
-        assert 0.5 < figures["camera_coverage"] < 1.1
-    else:  # measured 1.47 on 5.3, unexplained: the bake says so (README Limitations)
-        assert any(d["effect"] == "further-bounce check" for d in report.decisions)
+    # 5.3 measured 1.47 while the worlds made "black" were grey there (capture.make_black).
+    assert 0.5 < figures["camera_coverage"] < 1.1
     assert figures["received_w"] < flux_1
     # The report's flux check covers both bounces.
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-6)
@@ -175,8 +173,7 @@ def test_evaluate_with_two_bounces_compares_with_a_two_bounce_truth(empty_scene,
     # of this truth's light at RSM 64 with the lamp's framing). At RSM 32 and 48 px where the
     # camera sees a light lands with the clusters' layout: measured 0.79 with the lamp's roll,
     # 1.28 with the level framed edge-on, the same 11.7 W of bounce-2 flux in both.
-    if bpy.app.version < (5, 0, 0):  # 5.3: 1.45, with the camera coverage above (Limitations)
-        assert 0.7 < data["baked"]["cycles"]["error"]["energy_ratio"] < 1.4
+    assert 0.7 < data["baked"]["cycles"]["error"]["energy_ratio"] < 1.4
     assert cli.execute_cli(["evaluate", "--json", str(report), "--bounces", "0"]) == 2
     assert "max bounces 0 is out of range" in capsys.readouterr().err
 

@@ -83,15 +83,12 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
     # noise: 0.5%). It is above 1 because a coarse texel's point light over-lights the faces
     # right next to it (1.02 with a 256-texel RSM at 128 px, README "Accuracy and cost"). The
     # band allows for that and still catches a unit error (x pi, x4, /4, a lost channel).
-    # Blender 5.3 measures 1.225 at this tiny size (not yet explained; 4.2 and 4.5: 1.078).
     assert 0.8 < texel["cycles"]["error"]["energy_ratio"] < 1.3
-    # EEVEE's Diffuse Light pass of the same lights agrees with Cycles' in total (4.2, 4.5).
-    # Blender 5.3 does not: EEVEE 1.39 against Cycles 0.89 here. That is an open problem of
-    # EEVEE 5.x evaluation (the capture itself agrees, tests/test_capture.py), recorded in the
-    # README's limitations rather than hidden in a looser band.
-    if bpy.app.version < (5, 0, 0):
-        assert baked["eevee"]["error"]["energy_ratio"] == pytest.approx(
-            baked["cycles"]["error"]["energy_ratio"], rel=0.15)
+    # EEVEE's Diffuse Light pass of the same lights agrees with Cycles' in total. (Blender 5.3
+    # had measured EEVEE 1.39 against Cycles 0.89 here while its "black" worlds were grey:
+    # capture.make_black.)
+    assert baked["eevee"]["error"]["energy_ratio"] == pytest.approx(
+        baked["cycles"]["error"]["energy_ratio"], rel=0.15)
 
     expected = {"side_by_side", "eevee", "difference_baked", "difference_per_texel",
                 "difference_baked_vs_per_texel", "difference_truth_noise", "difference_eevee"}
@@ -131,3 +128,43 @@ def test_the_panels_evaluate_button_stores_the_figures(baked_cornell):
     assert any(line.startswith("error ") for line in lines)
     # The last bake (the fixture's, at 64) gives the estimate of the next step.
     assert lines[-1].startswith("Next step, res 128: ~") and "(estimate)" in lines[-1]
+
+
+def _sky(strength: float) -> bpy.types.World:
+    """A world lit like an overcast sky (a node tree on every version)."""
+    world = bpy.data.worlds.new("Overcast")
+    if bpy.app.version < (5, 0, 0):
+        world.use_nodes = True
+    background = next(n for n in world.node_tree.nodes if n.type == "BACKGROUND")
+    background.inputs["Color"].default_value = (0.8, 0.9, 1.0, 1.0)
+    background.inputs["Strength"].default_value = strength
+    return world
+
+
+def test_the_users_sky_lights_neither_the_evaluation_nor_the_bounce_renders(addon):
+    # The ground truth is the sun's bounce alone: a sky of the user's must not add to it,
+    # in any version (from 5.0 a new world lights the scene even with use_nodes off), and
+    # the further-bounce cameras see only the bounce lights. The user's world stays theirs.
+    from indirect_spotlights.bake import capture
+    from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
+    from indirect_spotlights.bake.pipeline import BakeSettings
+
+    scene = cornell_box.build()
+    settings = EvaluateSettings(bake=BakeSettings(resolution=32), image_px=24, truth_samples=16,
+                                light_samples=16, eevee=False, texel_resolution=0,
+                                light_noise=False)
+    dark = evaluate(bpy.context, settings)
+    sky = _sky(2.0)
+    scene.world = sky
+    lit = evaluate(bpy.context, settings)
+    assert scene.world == sky
+    assert float(lit.truth.image.sum()) == pytest.approx(float(dark.truth.image.sum()), rel=1e-6)
+    assert float(lit.baked.cycles.image.sum()) == pytest.approx(
+        float(dark.baked.cycles.image.sum()), rel=1e-6)
+    with capture.temporary_render_scene(scene, bpy.context.view_layer, (0.0, 0.0, 0.0),
+                                        "test") as temp:
+        assert temp.world != sky and tuple(temp.world.color) == (0.0, 0.0, 0.0)
+        for node in temp.world.node_tree.nodes if temp.world.node_tree else ():
+            if node.type == "BACKGROUND":
+                assert node.inputs["Strength"].default_value == 0.0
+    assert scene.world == sky and "IndirectSpotlights test world" not in bpy.data.worlds
