@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from mathutils import Quaternion, Vector
+from mathutils import Matrix, Quaternion, Vector
 
 from . import light_models
 from .clustering import AggregateLights
@@ -52,6 +52,12 @@ class LightBatch:
     clearance_m: np.ndarray | None = None
     """(k,) m an area light adds to its offset to clear its own surface
     (light_models.geometry)."""
+    edge_directions: np.ndarray | None = None
+    """(k, 3) unit, the direction an area light's first side runs along
+    (refine.area_placement); None keeps the default turn."""
+    area_sides_m: np.ndarray | None = None
+    """(k, 2) m, an area light's sides (a rectangle; refine.area_placement); None: a square
+    of the cluster's area."""
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -148,16 +154,20 @@ def _set_cycles_mis(data: bpy.types.Light, use: bool) -> None:
 
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
            color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
-           bounce: int, light_type: str, size_m: float, bake_id: int) -> None:
+           bounce: int, light_type: str, size_m: float, size_y_m: float | None,
+           bake_id: int) -> None:
     """Make `ob` the light of one cluster (every field, so a reused light is fresh).
 
-    light_type 'SPOT' (size_m its radius) or 'AREA' (a square, size_m its side)."""
+    light_type 'SPOT' (size_m its radius) or 'AREA' (a square of side size_m, or a rectangle
+    size_m x size_y_m)."""
     if ob.data.type != light_type:
         ob.data.type = light_type
     data = ob.data  # after a type change Blender hands out the new type's struct
     if light_type == "AREA":
-        data.shape = "SQUARE"
+        data.shape = "SQUARE" if size_y_m is None else "RECTANGLE"
         data.size = size_m
+        if size_y_m is not None:
+            data.size_y = size_y_m
         data.spread = math.pi
     else:
         data.spot_size = SPOT_SIZE_RAD
@@ -193,6 +203,15 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     tag.baked_color = data.color
 
 
+def _turned(direction: np.ndarray, edge: np.ndarray) -> Quaternion:
+    """The rotation that aims a light's -Z along `direction` with its local X along `edge`
+    (unit, at right angles to it)."""
+    z = -np.asarray(direction, dtype=np.float64)
+    x = np.asarray(edge, dtype=np.float64)
+    y = np.cross(z, x)
+    return Matrix(np.column_stack([x, y, z]).tolist()).to_quaternion()
+
+
 def _rows(batches: list[LightBatch]) -> list[tuple]:
     """(_apply arguments without the bake id, source record) for every light with flux."""
     rows = []
@@ -209,13 +228,19 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
             raise ValueError("refusing to emit lights with NaN or infinite values")
         shadows = batch.shadows if batch.shadows is not None else np.ones(lights.count, bool)
         reach_m = np.broadcast_to(np.asarray(batch.reach_m, dtype=np.float64), (lights.count,))
+        edges, sides = batch.edge_directions, batch.area_sides_m
         for row in np.flatnonzero(flux_power_w > 0.0):
-            rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
+            if edges is not None:
+                rotation = _turned(lights.directions[row], edges[row])
+            else:
+                rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
+            size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
+                                if sides is not None else (float(sizes_m[row]), None))
             light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
                      color[row].tolist(), lights.flux_w[row].tolist(),
                      int(lights.texel_count[row]), float(lights.area_m2[row]),
                      float(reach_m[row]), bool(shadows[row]), batch.bounce, light_type,
-                     float(sizes_m[row]))
+                     size_m, size_y_m)
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]),
                       batch.bounce)

@@ -47,8 +47,8 @@ area light per texel emits), which measured far nearer the ground truth than one
 texel (outdoor, RSM 96: 8.3 % against 24.6 %). Against it the estimate tracked the measured
 error of adaptive area-light bakes (disks then; estimated 15.9 / 9.5 / 11.1 %, measured
 9.4 / 6.3 / 10.9 % on the interior, Cornell box, outdoor blocks); against one spot per texel
-it had said 39.3 / 11.4 / 19.5 %. The splits steer towards one light per texel of the bake's own model
-(refine.adaptive_label_steps): what that model can reach."""
+it had said 39.3 / 11.4 / 19.5 %. The splits steer towards one light per texel of the bake's
+own model (refine.adaptive_label_steps): what that model can reach."""
 
 
 def _reference_rows(positions_m, normals, texel_size_m: float, reference: str):

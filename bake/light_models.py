@@ -75,7 +75,7 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
 
     Size is the spot's radius (shadow_soft_size, 0) for spots and the square's side for AREA.
     clearance_m : (k,) m an area light must add to clear its own surface
-    (refine.area_clearance_m); a spot is a point one texel off and needs none.
+    (refine.area_placement); a spot is a point one texel off and needs none.
     """
     area_m2 = np.asarray(area_m2, dtype=np.float64)
     check(model)

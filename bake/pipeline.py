@@ -324,13 +324,15 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         # The self-estimate waits until the lights are out (estimates below).
         estimates.append((len(sun_figures), lights, local_m, rsm))
         seconds["cluster"] += time.perf_counter() - tick
+        clearance_m, edges, sides = (
+            refine.area_placement(lights, local_m, rsm.normals, rsm.surface_area_m2)
+            if settings.light_model == "AREA" else (None, None, None))
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
             offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
-            light_model=settings.light_model,
-            clearance_m=refine.area_clearance_m(lights, local_m, rsm.normals)
-            if settings.light_model == "AREA" else None))
+            light_model=settings.light_model, clearance_m=clearance_m, edge_directions=edges,
+            area_sides_m=sides))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -351,7 +353,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             # Further bounces' lights reach across the level (their reach is not decided).
             batches.extend(dataclasses.replace(sun_batch, lights=item.lights, reach_m=reach_m,
                                                shadows=item.shadows, bounce=item.bounce,
-                                               clearance_m=None)
+                                               clearance_m=None, edge_directions=None,
+                                               area_sides_m=None)
                            for item in further.bounces)
             decisions.extend(further.decisions)
             flux_texels += further.flux_texels_w

@@ -313,26 +313,78 @@ def budget_decision(report) -> Decision:
                  "light_model": settings["light_model"]})
 
 
-def area_clearance_m(lights: AggregateLights, positions_m: np.ndarray,
-                     normals: np.ndarray) -> np.ndarray:
-    """(k,) m a square area light of each light's area must rise above its position to clear
+MAX_ASPECT = 16.0
+"""An area light is at most this many times longer than wide."""
+
+
+def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
+                   area_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(clearance (k,) m, edge direction (k, 3) unit, sides (k, 2) m) of a rectangular area
+    light of each light's area: shaped and turned as its texels lie, and raised to clear
     its surface.
 
-    Its axis is its texels' mean normal, which can tilt against the surface it sits on (a
-    cluster that reaches round an edge or over a rough roof); tilted, it cuts through that
-    surface and lights it from the wrong side (measured with disks: bright ellipses on the
-    Cornell box's walls). Clearance: the square's half-diagonal times the sine of the angle
-    between its axis and the normal of the texel it sits on (its nearest), whatever way the
-    square turns. Raising it over the highest of its texels as well measured worse with disks
-    (monastery 55.6% against 39.5%).
-    positions_m, normals : (n, 3) of the texels lights.labels index, in the lights' frame.
+    Shape: the texels' area-weighted spread in the light's plane gives the rectangle's axes
+    and the ratio of its sides (at most MAX_ASPECT); its area is the cluster's. A square of
+    a long cluster (a strip along a wall) would reach through the wall beside it and send
+    that share of its light behind it.
+    Clearance: its axis is its texels' mean normal, which can tilt against the surface it
+    sits on (a cluster that reaches round an edge or over a rough roof); tilted, it cuts
+    through that surface and lights it from the wrong side (measured with disks: bright
+    ellipses on the Cornell box's walls). It rises by its half-extent along the tilt (the
+    surface normal seen in its plane) times the sine of the tilt. Raising it over the
+    highest of its texels as well measured worse with disks (monastery 55.6% against 39.5%).
+    positions_m, normals : (n, 3), area_m2 : (n,) m² of the texels lights.labels index, in
+    the lights' frame.
     """
-    if lights.count == 0:
-        return np.zeros(0)
-    offset = positions_m - lights.positions_m[lights.labels]
+    k = lights.count
+    if k == 0:
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2))
+    labels = lights.labels
+    axis = lights.directions
+    # A frame (u, v) in each light's plane.
+    helper = np.where(np.abs(axis[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    u = np.cross(helper, axis)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(axis, u)
+    weight = np.maximum(np.asarray(area_m2, dtype=np.float64), 0.0)
+    total = np.maximum(np.bincount(labels, weights=weight, minlength=k), 1e-300)
+    offset = positions_m - lights.positions_m[labels]
+    pu = np.einsum("ij,ij->i", offset, u[labels])
+    pv = np.einsum("ij,ij->i", offset, v[labels])
+
+    def mean(values):
+        return np.bincount(labels, weights=weight * values, minlength=k) / total
+
+    mu, mv = mean(pu), mean(pv)
+    cuu, cvv, cuv = mean(pu * pu) - mu * mu, mean(pv * pv) - mv * mv, mean(pu * pv) - mu * mv
+    # The 2 x 2 spread's eigenvalues and the direction of the larger one.
+    half_gap = np.sqrt(np.maximum(((cuu - cvv) / 2.0) ** 2 + cuv ** 2, 0.0))
+    large = np.maximum((cuu + cvv) / 2.0 + half_gap, 0.0)
+    small = np.maximum((cuu + cvv) / 2.0 - half_gap, 0.0)
+    angle = 0.5 * np.arctan2(2.0 * cuv, cuu - cvv)
+    edge = np.cos(angle)[:, None] * u + np.sin(angle)[:, None] * v
+    aspect = np.sqrt(np.clip(large / np.maximum(small, 1e-300), 1.0, MAX_ASPECT ** 2))
+    short = np.sqrt(np.maximum(lights.area_m2, 0.0) / aspect)
+    sides = np.column_stack([aspect * short, short])
+    # Tilt against the surface under the light (its nearest texel).
     distance2 = np.einsum("ij,ij->i", offset, offset)
-    order = np.lexsort((distance2, lights.labels))
-    starts = np.flatnonzero(np.diff(lights.labels[order], prepend=-1))
+    order = np.lexsort((distance2, labels))
+    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
     under = normals[order[starts]]  # every light has texels: one row per light, in order
-    sine = np.linalg.norm(np.cross(lights.directions, under), axis=1)
-    return light_models.square_side_m(lights.area_m2) / np.sqrt(2.0) * sine
+    sine = np.linalg.norm(np.cross(axis, under), axis=1)
+    along = under - np.einsum("ij,ij->i", under, axis)[:, None] * axis
+    length = np.linalg.norm(along, axis=1, keepdims=True)
+    along = along / np.where(length > 1e-12, length, 1.0)
+    other = np.cross(axis, edge)
+    reach = (sides[:, 0] / 2.0 * np.abs(np.einsum("ij,ij->i", along, edge))
+             + sides[:, 1] / 2.0 * np.abs(np.einsum("ij,ij->i", along, other)))
+    # Where the rectangle would have to rise higher than a square of the same area turned
+    # with a side across the tilt, the square it is: the closer to its surface, the truer
+    # its near field (monastery, RSM 128: 47.7% with rectangles everywhere, 45.7% with
+    # turned squares everywhere).
+    square = light_models.square_side_m(lights.area_m2)
+    turn = reach > square / 2.0 * (1.0 + 1e-9)
+    edge = np.where(turn[:, None], along, edge)
+    sides = np.where(turn[:, None], square[:, None], sides)
+    reach = np.where(turn, square / 2.0, reach)
+    return reach * sine, edge, sides

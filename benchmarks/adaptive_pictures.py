@@ -1,6 +1,7 @@
-"""One picture of the suite: per scene a row of ground truth | thesis defaults | adaptive
-spots | adaptive area lights, cut from the evaluations' side_by_side.png (truth | per texel (black
-when skipped) | baked, 4 px gaps).
+"""One picture of the suite: per scene a row of ground truth | one spot per texel | thesis
+defaults | adaptive spots | adaptive area lights, cut from the evaluations' side_by_side.png
+(truth | per texel (black when skipped) | baked, 4 px gaps); the per-texel panel is the
+adaptive spot run's.
 
 Run after the evaluations of README "Light models and error-driven clustering":
     .venv/bin/python benchmarks/adaptive_pictures.py [--out docs/images/adaptive_suite.png]
@@ -25,11 +26,12 @@ RUNS = ("thesis_spot", "adaptive_spot", "adaptive_area")
 
 
 def panels(path):
-    """(truth, baked) (h, w, 3) uint8: the first and last of a side_by_side's three panels."""
+    """(truth, per texel, baked) (h, w, 3) uint8: a side_by_side's three panels."""
     with open(path, "rb") as stream:
         pixels = png.decode_png(stream.read())
     width = (pixels.shape[1] - 2 * GAP) // 3
-    return pixels[:, :width], pixels[:, 2 * (width + GAP):]
+    return (pixels[:, :width], pixels[:, width + GAP:2 * width + GAP],
+            pixels[:, 2 * (width + GAP):])
 
 
 def main(argv):
@@ -39,13 +41,10 @@ def main(argv):
     args = parser.parse_args(argv)
     rows = []
     for scene in args.scenes.split(","):
-        cells = []
-        for run in RUNS:
-            truth, baked = panels(os.path.join(REPO, "out", "eval", f"{scene}_{run}",
-                                               "side_by_side.png"))
-            cells = cells or [truth]
-            cells.append(baked)
-        rows.append(cells)
+        found = {run: panels(os.path.join(REPO, "out", "eval", f"{scene}_{run}",
+                                          "side_by_side.png")) for run in RUNS}
+        truth, per_texel, _ = found["adaptive_spot"]
+        rows.append([truth, per_texel] + [found[run][2] for run in RUNS])
     height = max(cell.shape[0] for row in rows for cell in row)
     width = max(sum(cell.shape[1] for cell in row) + GAP * (len(row) - 1) for row in rows)
     canvas = np.full((len(rows) * (height + GAP) - GAP, width, 3), 255, dtype=np.uint8)

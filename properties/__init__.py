@@ -86,8 +86,9 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     light_model: EnumProperty(
         name="Light Model",
         items=[("SPOT", "Spot", "180-degree spot one texel off the surface; glTF exports it"),
-               ("AREA", "Area", "Square area light of the cluster's area: exact "
-                                "Lambertian; glTF has no area lights")],
+               ("AREA", "Area", "Square area light of the cluster's area: exact Lambertian, "
+                                "closer to the ground truth in Blender's renders (README); "
+                                "glTF has no area lights")],
         default="SPOT")
     error_target: FloatProperty(
         name="Error Target", default=0.0, min=0.0, max=0.99, subtype="FACTOR",

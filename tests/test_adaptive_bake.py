@@ -58,9 +58,10 @@ def test_area_model_emits_square_lights_of_power_flux_and_switches_back(cornell)
     assert report.lights == len(areas) == 20
     for ob in areas:
         tag = ob.indirect_spotlight
-        assert ob.data.type == "AREA" and ob.data.shape == "SQUARE"
+        assert ob.data.type == "AREA" and ob.data.shape in ("SQUARE", "RECTANGLE")
         assert ob.data.energy == pytest.approx(max(tag.flux_w), rel=1e-6)
-        assert ob.data.size == pytest.approx(math.sqrt(tag.area_m2), rel=1e-5)
+        side_y = ob.data.size_y if ob.data.shape == "RECTANGLE" else ob.data.size
+        assert ob.data.size * side_y == pytest.approx(tag.area_m2, rel=1e-5)
         assert not ob.data.cycles.use_multiple_importance_sampling
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
     # Bounce intensity re-powers area lights by their own units.

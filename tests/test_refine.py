@@ -141,16 +141,28 @@ def test_bad_budget_is_refused():
         refine.adaptive_lights(p, n, f, a, t, 0)
 
 
-def test_a_tilted_area_light_rises_by_half_diagonal_times_sine():
+def test_area_lights_take_their_clusters_shape_and_rise_clear_of_a_tilt():
     p, n, f, a, t = _room()
-    labels = np.zeros(len(p), dtype=np.int64)
     floor = n[:, 2] > 0.5
-    lights = refine.anchored(aggregate(labels[floor], p[floor], n[floor], f[floor], a[floor]),
-                             p[floor], n[floor], t)
-    assert refine.area_clearance_m(lights, p[floor], n[floor]) == pytest.approx([0.0], abs=1e-12)
+    # A 3 x 0.5 m strip of floor: a 3 x 0.5 m rectangle along x, flat on the floor.
+    strip = floor & (p[:, 1] < 0.5)
+    one = np.zeros(int(strip.sum()), dtype=np.int64)
+    light = refine.anchored(aggregate(one, p[strip], n[strip], f[strip], a[strip]), p[strip],
+                            n[strip], t)
+    clearance, edge, sides = refine.area_placement(light, p[strip], n[strip], a[strip])
+    assert clearance == pytest.approx([0.0], abs=1e-12)
+    np.testing.assert_allclose(sides, [[3.0, 0.5]], rtol=0.02)  # a grid of texels, not a sheet
+    assert abs(edge[0] @ [1.0, 0.0, 0.0]) == pytest.approx(1.0)
+    assert sides.prod() == pytest.approx(light.area_m2[0])
     # Floor and wall in one light: its axis tilts 45 degrees-ish off the floor it sits on.
+    # It rises by its half-extent along the tilt times the sine, never more than a square of
+    # its area turned with a side across the tilt would (which it then is).
+    labels = np.zeros(len(p), dtype=np.int64)
     both = refine.anchored(aggregate(labels, p, n, f, a), p, n, t)
-    half_diagonal = np.sqrt(both.area_m2[0] / 2.0)
+    clearance, edge, sides = refine.area_placement(both, p, n, a)
     sine = np.linalg.norm(np.cross(both.directions[0], [0.0, 0.0, 1.0]))
-    assert refine.area_clearance_m(both, p, n) == pytest.approx([half_diagonal * sine], rel=1e-9)
     assert 0.3 < sine < 0.6
+    assert 0.0 < clearance[0] <= np.sqrt(both.area_m2[0]) / 2.0 * sine * (1 + 1e-9)
+    assert sides.prod() == pytest.approx(both.area_m2[0])
+    assert abs(edge[0] @ both.directions[0]) < 1e-12  # in the light's plane
+    assert np.linalg.norm(edge[0]) == pytest.approx(1.0)
