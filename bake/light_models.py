@@ -3,9 +3,10 @@
 No bpy here. Two models (blender-facts.md, "Light units"):
   * SPOT: 180 deg spot, blend 1, radius 0, power 4 x flux, one texel off the surface (the
     thesis's reflective spotlight; glTF KHR_lights_punctual takes it as it is);
-  * AREA: a square area light of the cluster's area, power = flux: an exact Lambertian
-    emitter of the cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a
-    small fraction of a texel off the surface. Square, not disk: Cycles samples a rectangle
+  * AREA: a rectangular area light of the cluster's area (refine.area_placement shapes and
+    turns it; a square without that), power = flux: an exact Lambertian emitter of the
+    cluster's flux (profile cos theta instead of the spot's 3c^2 - 2c^3), a small fraction
+    of a texel off the surface. Rectangle, not disk: Cycles samples a rectangle
     by its solid angle and a disk by its area, and with MIS off (emit._set_cycles_mis) the
     disks' near field was full of fireflies (monastery, 512 samples: the lights' render
     noise 20.7 %; adaptive bakes at RSM 128, square against disk: Cornell box 5.0 / 6.6 %,
@@ -73,7 +74,9 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
              clearance_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per light: (offset along its normal (k,) m, Blender size (k,) m).
 
-    Size is the spot's radius (shadow_soft_size, 0) for spots and the square's side for AREA.
+    Size is the spot's radius (shadow_soft_size, 0) for spots and, for AREA, the side of a
+    square of the cluster's area (emit takes refine.area_placement's rectangle instead when
+    the batch has one).
     clearance_m : (k,) m an area light must add to clear its own surface
     (refine.area_placement); a spot is a point one texel off and needs none.
     """

@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_light_model_options(parser) -> None:
     parser.add_argument("--light-model", choices=("spot", "area"), default=None,
-                        help="light of each cluster: 180-degree spot or a square area light "
+                        help="light of each cluster: 180-degree spot or a rectangular area light "
                              "of the cluster's area (default: the scene's setting for bake, "
                              "spot for evaluate)")
     parser.add_argument("--error-target", type=float, default=0.0,

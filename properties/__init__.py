@@ -86,7 +86,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     light_model: EnumProperty(
         name="Light Model",
         items=[("SPOT", "Spot", "180-degree spot one texel off the surface; glTF exports it"),
-               ("AREA", "Area", "Square area light of the cluster's area: exact Lambertian, "
+               ("AREA", "Area", "Rectangular area light of the cluster's area: exact Lambertian, "
                                 "closer to the ground truth in Blender's renders (README); "
                                 "glTF has no area lights")],
         default="SPOT")

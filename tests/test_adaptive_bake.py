@@ -63,6 +63,9 @@ def test_area_model_emits_square_lights_of_power_flux_and_switches_back(cornell)
         side_y = ob.data.size_y if ob.data.shape == "RECTANGLE" else ob.data.size
         assert ob.data.size * side_y == pytest.approx(tag.area_m2, rel=1e-5)
         assert not ob.data.cycles.use_multiple_importance_sampling
+    # The box's walls meet in long strips: some clusters are long, and so are their lights.
+    assert any(ob.data.shape == "RECTANGLE" and ob.data.size > 1.5 * ob.data.size_y
+               for ob in areas)
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-5)
     # Bounce intensity re-powers area lights by their own units.
     cornell.indirect_spotlights.bounce_intensity = 2.0
