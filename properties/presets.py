@@ -14,13 +14,14 @@ PRESETS = {
     "HIGH": (512, 0.5, 0.05, 0.05, 0.05),
 }
 
-# Measured with benchmarks/presets.py (bpy 4.5, 2 cores); see the README's table.
+# Measured with benchmarks/presets.py (bpy 4.5, 2 cores; session 3); see the README's table.
+# Seconds: the whole bake, then capture to lights (the self-estimate follows the lights).
 # Error: `evaluate` on the Cornell box (README "Presets": 96 px, 128 samples, no EEVEE),
 # 4x4-block relative L1 against Cycles' one-bounce ground truth (its noise: 3.3%).
 TYPICAL = {
-    "DRAFT": "Cornell box 0.04 s, error 52%; 12 m level ~70 lights",
-    "MEDIUM": "Cornell box 0.17 s, error 27%; 12 m level ~160 lights",
-    "HIGH": "Cornell box 0.6 s, error 12%; 12 m level ~500 lights",
+    "DRAFT": "Cornell box 0.5 s (lights in 0.05 s), error 35%; 12 m level ~70 lights",
+    "MEDIUM": "Cornell box 0.8 s (lights in 0.19 s), error 27%; 12 m level ~160 lights",
+    "HIGH": "Cornell box 1.4 s (lights in 0.78 s), error 12%; 12 m level ~500 lights",
 }
 
 ITEMS = [
