@@ -1,8 +1,9 @@
 """Error-driven clustering: spend a light budget where the estimated error is largest.
 
 Pure NumPy, no bpy. Start from one cluster per dominant normal axis (six at most) and, round
-by round, split the clusters whose estimated error against one Lambertian light per texel
-(estimate.py) is largest, until the budget is spent or the estimated error reaches a target.
+by round, split the clusters whose estimated error against one light per texel of the same
+model (estimate.py; judged where the bounce light lands when the bake gives landing
+receivers) is largest, until the budget is spent or the estimated error reaches a target.
 A split cuts a cluster in two across the principal axis of its texels' (position, normal)
 spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
 texel nearest the cluster's mean, so it lies on a lit surface (never inside geometry, as a
@@ -107,8 +108,8 @@ class _Texels:
         return self.cluster_differences(members, starts, self.positions_m[anchor], normal,
                                         area, model)
 
-    def cluster_differences(self, members, starts, light_m, direction, area_m2, model: str,
-                            reference: str | None = None) -> np.ndarray:
+    def cluster_differences(self, members, starts, light_m, direction, area_m2,
+                            model: str) -> np.ndarray:
         """estimate.cluster_differences of lights on their surface at light_m (k, 3), each
         dimmed by the share of its texels' landing receivers that it cannot see."""
         visibility = None
@@ -120,7 +121,7 @@ class _Texels:
         return estimate.cluster_differences(
             members, starts, light_m, direction, self.positions_m, self.normals,
             self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area_m2,
-            self.texel_size_m, reference or self.reference_model, visibility)
+            self.texel_size_m, self.reference_model, visibility)
 
 
 def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:

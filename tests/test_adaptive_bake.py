@@ -108,8 +108,9 @@ def test_a_room_lit_through_a_window_is_baked_where_its_light_lands(addon):
     # The sun reaches the floor through a window; the roof and the outside wall hold most of
     # the flux, and their light goes to the sky. Judged at the lit texels against one spot
     # per texel (before landing.py and the Lambertian reference) the adaptive bake measured
-    # 35 % error and 0.68 of the energy here (96 px, 128 samples); now 9 % and 0.97 (48 px,
-    # 64 samples: 13 % and 0.97, the truth's own noise 11 %).
+    # 35 % error and 0.68 of the energy here (96 px, 128 samples); with area lights judged
+    # where the light lands, 7 % and 0.99 (48 px, 64 samples: 11 % and 0.98, the truth's own
+    # noise 11 %).
     scenes.build_interior()
     bpy.context.view_layer.update()
     result = evaluate(bpy.context, EvaluateSettings(
