@@ -58,6 +58,10 @@ class LightBatch:
     area_sides_m: np.ndarray | None = None
     """(k, 2) m, an area light's sides (a rectangle; refine.area_placement); None: a square
     of the cluster's area."""
+    returned_share: np.ndarray | None = None
+    """(k,) the share of each light's flux that lands back on its own surface
+    (returning.py): a light with a share gets a return light, the same light turned round,
+    carrying that share; the pair carries the cluster's flux. None: no return lights."""
 
 
 def is_generated(ob: bpy.types.Object) -> bool:
@@ -155,7 +159,7 @@ def _set_cycles_mis(data: bpy.types.Light, use: bool) -> None:
 def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
            color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
            bounce: int, light_type: str, size_m: float, size_y_m: float | None,
-           bake_id: int) -> None:
+           returns: bool, bake_id: int) -> None:
     """Make `ob` the light of one cluster (every field, so a reused light is fresh).
 
     light_type 'SPOT' (size_m its radius) or 'AREA' (a square of side size_m, or a rectangle
@@ -195,6 +199,7 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     tag.texel_count = texel_count
     tag.area_m2 = area_m2
     tag.bounce = bounce
+    tag.returns = returns
     # What the bake set: a difference later means the artist edited the light. Read back
     # from Blender, which stores these in single precision.
     tag.baked_location = ob.matrix_basis.to_translation()
@@ -219,32 +224,42 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         lights = batch.lights
         flux_power_w, color = light_models.power_and_color(batch.light_model, lights.flux_w)
         power_w = flux_power_w * batch.intensity
-        offsets_m, sizes_m = light_models.geometry(batch.light_model, lights.area_m2,
-                                                   batch.offset_m, batch.clearance_m)
+        _, sizes_m = light_models.geometry(batch.light_model, lights.area_m2, batch.offset_m)
         light_type = light_models.blender_type(batch.light_model)
-        positions = lights.positions_m + lights.directions * offsets_m[:, None]
+        positions = light_models.emitted_m(batch.light_model, lights.positions_m,
+                                           lights.directions, lights.area_m2, batch.offset_m,
+                                           batch.clearance_m)
         values = (positions, lights.directions, power_w, color, lights.flux_w, lights.radius_m)
         if not all(np.all(np.isfinite(v)) for v in values):
             raise ValueError("refusing to emit lights with NaN or infinite values")
         shadows = batch.shadows if batch.shadows is not None else np.ones(lights.count, bool)
         reach_m = np.broadcast_to(np.asarray(batch.reach_m, dtype=np.float64), (lights.count,))
         edges, sides = batch.edge_directions, batch.area_sides_m
+        shares = (batch.returned_share if batch.returned_share is not None
+                  else np.zeros(lights.count))
         for row in np.flatnonzero(flux_power_w > 0.0):
-            if edges is not None:
-                rotation = _turned(lights.directions[row], edges[row])
-            else:
-                rotation = Vector(lights.directions[row].tolist()).to_track_quat("-Z", "Y")
             size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
                                 if sides is not None else (float(sizes_m[row]), None))
-            light = (batch.sun, positions[row].tolist(), rotation, float(power_w[row]),
-                     color[row].tolist(), lights.flux_w[row].tolist(),
-                     int(lights.texel_count[row]), float(lights.area_m2[row]),
-                     float(reach_m[row]), bool(shadows[row]), batch.bounce, light_type,
-                     size_m, size_y_m)
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]),
                       batch.bounce)
-            rows.append((light, source))
+            share = float(shares[row])
+            # The return light shares its light's place and record: a kept one keeps its
+            # texels out of re-bakes as its light does.
+            for facing, part, returns in ((1.0, 1.0 - share, False), (-1.0, share, True)):
+                if part <= 0.0:
+                    continue
+                direction = facing * lights.directions[row]
+                if edges is not None:
+                    rotation = _turned(direction, edges[row])
+                else:
+                    rotation = Vector(direction.tolist()).to_track_quat("-Z", "Y")
+                light = (batch.sun, positions[row].tolist(), rotation,
+                         float(power_w[row]) * part, color[row].tolist(),
+                         (lights.flux_w[row] * part).tolist(), int(lights.texel_count[row]),
+                         float(lights.area_m2[row]), float(reach_m[row]), bool(shadows[row]),
+                         batch.bounce, light_type, size_m, size_y_m, returns)
+                rows.append((light, source))
     return rows
 
 

@@ -15,7 +15,7 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from . import estimate
+from . import estimate, returning
 
 EPSILON_M = 1e-4
 """Rays start this far along their direction and the texel's normal (float32 positions)."""
@@ -35,6 +35,12 @@ def cast_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, origins: n
         if found:
             hit[row], locations[row], normals[row] = True, location, normal
     return hit, locations, normals
+
+
+def _towards_origin(hit_normals: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """The hit surfaces' normals (r, 3), each turned to face the ray (r, 3) that hit it."""
+    return np.where(np.einsum("ij,ij->i", hit_normals, directions)[:, None] > 0.0,
+                    -hit_normals, hit_normals)
 
 
 def visibility_test(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
@@ -87,8 +93,7 @@ def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
             break
         hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions,
                                                 distance_m)
-        facing = np.where(np.einsum("ij,ij->i", hit_normals, directions)[:, None] > 0.0,
-                          -hit_normals, hit_normals)
+        facing = _towards_origin(hit_normals, directions)
         found_m.append(locations[hit])
         found_n.append(facing[hit])
         found_source.append(sources[hit])
@@ -102,3 +107,22 @@ def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
     return estimate.Landing(np.concatenate(found_m)[:count] - origin_m,
                             np.concatenate(found_n)[:count],
                             np.concatenate(found_source)[:count], test)
+
+
+def return_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
+                positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
+                origin_m: np.ndarray, count: int, seed: int,
+                distance_m: float) -> returning.ReturnRays:
+    """`count` rays from the texels (world space, as landing_receivers takes them), cast in
+    the scene, relative to origin_m: what returning.returned_shares measures. The same texels
+    give the same rays whatever their order."""
+    origin_m = np.asarray(origin_m, dtype=np.float64)
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    key = estimate.position_hash(positions_m - origin_m)
+    origins, directions, sources = estimate.landing_rays(
+        positions_m, normals, np.asarray(flux_w, dtype=np.float64).sum(axis=1), key, count,
+        seed, lift_m=EPSILON_M)
+    hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions, distance_m)
+    facing = _towards_origin(hit_normals, directions)
+    return returning.ReturnRays(sources, hit, np.where(hit[:, None], locations - origin_m, 0.0),
+                                facing)

@@ -90,6 +90,14 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
     return offset, square_side_m(area_m2)
 
 
+def emitted_m(model: str, positions_m: np.ndarray, directions: np.ndarray, area_m2: np.ndarray,
+              texel_size_m: float, clearance_m: np.ndarray | None = None) -> np.ndarray:
+    """Where each light (k, 3) m is emitted: its position on its surface (k, 3) m moved along
+    its unit direction (k, 3) by the model's offset (geometry)."""
+    offsets_m, _ = geometry(model, area_m2, texel_size_m, clearance_m)
+    return positions_m + directions * offsets_m[:, None]
+
+
 def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:
     """Intensity relative to on-axis at cos_theta (any shape), 0 behind the light."""
     c = np.clip(cos_theta, 0.0, 1.0)

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 
 from . import (bounce, bounce_capture, capture, clustering, emit, estimate, landing,
-               light_models, ownership, refine, scene_decisions)
+               light_models, ownership, refine, returning, scene_decisions)
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -293,25 +293,72 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             scene, depsgraph, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
             estimate.RECEIVERS, estimate.LANDING_SEED, reach_m) \
             if settings.mode == "adaptive" and rsm.texel_count else None
-        steps = cluster_rsm_steps(rsm, budgeted, sun.color, decisions, steering)
-        while True:
-            try:
-                fraction = next(steps)
-            except StopIteration as finished:
-                lights, limits, local_m = finished.value
-                break
-            yield "cluster", base + (0.3 + 0.6 * fraction) * share
-        light_reach_m = reach_m
-        # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
-        if "reach" not in settings.fixed and settings.mode != "texel" and lights.count:
-            before = lights.count
-            lights, light_reach_m, reached = scene_decisions.decide_reach(
-                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
-                corners - rsm.origin_m, limits, reach_m, rsm.sun_name)
-            decisions += [decision.as_dict() for decision in reached]
-            if settings.mode == "adaptive" and lights.count != before:
-                # Merging re-aggregates at the clusters' means: back onto their texels.
-                lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
+        budget = (budgeted.light_budget or refine.default_budget(rsm.texel_count)
+                  if settings.mode == "adaptive" else 0)
+
+        def clustered(light_budget):
+            """(lights, limits, local_m, reach_m, decisions, area placement) at this budget."""
+            found = []
+            steps = cluster_rsm_steps(rsm, dataclasses.replace(budgeted, light_budget=light_budget),
+                                      sun.color, found, steering)
+            while True:
+                try:
+                    fraction = next(steps)
+                except StopIteration as finished:
+                    lights, limits, local_m = finished.value
+                    break
+                yield "cluster", base + (0.3 + 0.6 * fraction) * share
+            light_reach_m = reach_m
+            # The one-light-per-texel reference stays as the thesis has it: no merge, full
+            # reach.
+            if "reach" not in settings.fixed and settings.mode != "texel" and lights.count:
+                before = lights.count
+                lights, light_reach_m, reached = scene_decisions.decide_reach(
+                    lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+                    corners - rsm.origin_m, limits, reach_m, rsm.sun_name)
+                found += [decision.as_dict() for decision in reached]
+                if settings.mode == "adaptive" and lights.count != before:
+                    # Merging re-aggregates at the clusters' means: back onto their texels.
+                    lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
+            placement = (refine.area_placement(lights, local_m, rsm.normals,
+                                               rsm.surface_area_m2)
+                         if settings.light_model == "AREA" else (None, None, None))
+            return lights, limits, local_m, light_reach_m, found, placement
+
+        lights, limits, local_m, light_reach_m, found, placement = \
+            yield from clustered(budgeted.light_budget)
+        returned = None
+        if settings.mode == "adaptive" and "return" not in settings.fixed and lights.count:
+            rays = landing.return_rays(scene, depsgraph, rsm.positions_m, rsm.normals,
+                                       rsm.flux_w, rsm.origin_m, returning.RAYS,
+                                       returning.SEED, reach_m)
+
+            def shares_of(lights, clearance_m):
+                return returning.returned_shares(
+                    lights.labels, local_m, rsm.texel_size_m,
+                    light_models.emitted_m(settings.light_model, lights.positions_m,
+                                           lights.directions, lights.area_m2,
+                                           rsm.texel_size_m, clearance_m),
+                    lights.directions, rays)
+
+            shares = shares_of(lights, placement[0])
+            wanted = int(returning.chosen(shares, lights.flux_w.sum(axis=1)).sum())
+            picked = returning.chosen(shares, lights.flux_w.sum(axis=1),
+                                      max(budget - lights.count, 0))
+            if wanted > picked.sum() and budget > 1:
+                # Fewer clusters, and room in the budget for their return lights; kept only
+                # if some of the fewer clusters still want one.
+                fewer = yield from clustered(returning.clusters_within(budget, wanted))
+                fewer_shares = shares_of(fewer[0], fewer[5][0])
+                fewer_picked = returning.chosen(fewer_shares, fewer[0].flux_w.sum(axis=1),
+                                                max(budget - fewer[0].count, 0))
+                if fewer_picked.any():
+                    lights, limits, local_m, light_reach_m, found, placement = fewer
+                    shares, picked = fewer_shares, fewer_picked
+            returned = np.where(picked, shares, 0.0)
+            found.append(returning.decision(returned, lights.flux_w.sum(axis=1), shares,
+                                            rsm.sun_name).as_dict())
+        decisions += found
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
                 lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
@@ -324,15 +371,13 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         # The self-estimate waits until the lights are out (estimates below).
         estimates.append((len(sun_figures), lights, local_m, rsm))
         seconds["cluster"] += time.perf_counter() - tick
-        clearance_m, edges, sides = (
-            refine.area_placement(lights, local_m, rsm.normals, rsm.surface_area_m2)
-            if settings.light_model == "AREA" else (None, None, None))
+        clearance_m, edges, sides = placement
         batches.append(emit.LightBatch(
             sun=bpy.data.objects[sun.key], lights=lights.shifted(rsm.origin_m),
             offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
             light_model=settings.light_model, clearance_m=clearance_m, edge_directions=edges,
-            area_sides_m=sides))
+            area_sides_m=sides, returned_share=returned))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -354,7 +399,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             batches.extend(dataclasses.replace(sun_batch, lights=item.lights, reach_m=reach_m,
                                                shadows=item.shadows, bounce=item.bounce,
                                                clearance_m=None, edge_directions=None,
-                                               area_sides_m=None)
+                                               area_sides_m=None, returned_share=None)
                            for item in further.bounces)
             decisions.extend(further.decisions)
             flux_texels += further.flux_texels_w

@@ -17,10 +17,11 @@ from .decisions import Decision
 from .matching import MatchLimits
 from .rsm import ReflectiveShadowMap
 
-FIXED_EFFECTS = ("colour", "reach", "texels")
+FIXED_EFFECTS = ("colour", "reach", "texels", "return")
 """Effects a bake can be told to do the thesis's fixed way instead of deciding them:
 colour (the fixed colour limit: no grey skip, no texture smoothing), reach (every light
-reaches the level's diagonal, none merged), texels (every lit texel is clustered)."""
+reaches the level's diagonal, none merged), texels (every lit texel is clustered), return
+(no return lights, returning.py; only the adaptive mode makes them)."""
 
 
 def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,

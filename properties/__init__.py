@@ -260,6 +260,10 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
                            description="Surface area the light's texels cover, m²")
     bounce: IntProperty(name="Bounce", default=1,
                         description="Which bounce of the sun's light this light carries")
+    returns: BoolProperty(
+        name="Return Light", default=False,
+        description="Faces its texels' own surface: carries the share of their bounce light "
+                    "that lands back on that surface (a rough roof lighting itself)")
 
 
 classes = (IndirectSpotlightsSource, IndirectSpotlightsSun, IndirectSpotlightsSettings,

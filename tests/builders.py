@@ -79,3 +79,31 @@ def small_level(scene, shift=(0.0, 0.0, 0.0)) -> None:
     box.location = at(-1.0, 0.5, 0.0)
     scene.collection.objects.link(box)
     sun(scene, direction=(0.45, 0.3, -0.84))
+
+
+def ribbed_roof(scene, size=8.0, period=0.25, height=0.12, rgb=(0.8, 0.8, 0.8)):
+    """A square corrugated roof of edge `size` m in the XY plane: ridges along Y, `period` m
+    apart and `height` m high (faces about 44 degrees steep at the defaults), facing up."""
+    h = size / 2.0
+    strips = int(round(size / period * 2.0))
+    verts = []
+    for index in range(strips + 1):
+        x = -h + index * size / strips
+        z = height if index % 2 else 0.0
+        verts += [(x, -h, z), (x, h, z)]
+    faces = [(2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1) for i in range(strips)]
+    mesh = bpy.data.meshes.new("Roof")
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(diffuse_material("Roof material", rgb))
+    ob = bpy.data.objects.new("Roof", mesh)
+    scene.collection.objects.link(ob)
+    return ob
+
+
+def camera(scene, location=(0.0, 0.0, 9.0)) -> bpy.types.Object:
+    """The scene camera at `location`, looking straight down."""
+    ob = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    ob.location = location
+    scene.collection.objects.link(ob)
+    scene.camera = ob
+    return ob

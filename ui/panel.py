@@ -157,6 +157,7 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         column.prop(tag, "texel_count")
         column.prop(tag, "area_m2")
         column.prop(tag, "bounce")
+        column.prop(tag, "returns")
 
 
 class DATA_PT_indirect_sun(_LightDataPanel, bpy.types.Panel):

@@ -1,0 +1,86 @@
+"""Return lights through real Blender: a corrugated roof lights itself, and the bake's lights
+do too; a flat floor gets none."""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+from mathutils import Vector
+import pytest
+
+import builders
+from indirect_spotlights.bake import emit
+from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
+from indirect_spotlights.bake.pipeline import BakeSettings, bake
+
+
+@pytest.fixture
+def roof(empty_scene):
+    """An 8 m corrugated roof (0.25 m ridges, about one RSM texel at 32²) under a sun."""
+    builders.ribbed_roof(empty_scene)
+    builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
+    builders.camera(empty_scene)
+    bpy.context.view_layer.update()
+    return empty_scene
+
+
+def _decision(report):
+    (found,) = [d for d in report.decisions if d["effect"] == "return light"]
+    return found
+
+
+@pytest.mark.parametrize("model", ["AREA", "SPOT"])
+def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof, model):
+    report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model))
+    lights = emit.generated_lights(roof)
+    returning = [ob for ob in lights if ob.indirect_spotlight.returns]
+    assert returning and report.lights == len(lights) <= math.ceil(0.02 * report.texels)
+    assert _decision(report)["figures"]["return_lights"] == len(returning)
+    assert report.flux_relative_error < 1e-5
+    for twin in returning:
+        # Each shares its place with a light facing the other way; together they carry the
+        # cluster's flux.
+        (partner,) = [ob for ob in lights if not ob.indirect_spotlight.returns
+                      and (ob.location - twin.location).length < 1e-6]
+        axis = twin.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+        partner_axis = partner.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+        assert axis.dot(partner_axis) == pytest.approx(-1.0, abs=1e-5)
+        assert axis.z < 0.0  # down onto the roof
+        assert twin.data.type == partner.data.type == emit.light_models.blender_type(model)
+        assert twin.indirect_spotlight.flux_w[1] < partner.indirect_spotlight.flux_w[1]
+    none = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model,
+                                          fixed=("return",)))
+    assert not any(ob.indirect_spotlight.returns for ob in emit.generated_lights(roof))
+    assert none.lights == report.lights and not _decision_or_none(none)
+
+
+def _decision_or_none(report):
+    return [d for d in report.decisions if d["effect"] == "return light"]
+
+
+def test_a_flat_floor_and_the_thesis_mode_get_no_return_light(empty_scene):
+    builders.plane(empty_scene, size=8.0, rgb=(0.8, 0.8, 0.8))
+    builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
+    bpy.context.view_layer.update()
+    report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
+    assert _decision(report)["figures"]["return_lights"] == 0
+    assert _decision(report)["figures"]["returned_share"] == 0.0
+    assert not any(ob.indirect_spotlight.returns for ob in emit.generated_lights(empty_scene))
+    thesis = bake(bpy.context, BakeSettings(resolution=32))
+    assert not _decision_or_none(thesis)
+
+
+def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof):
+    # The ridges light each other, which lights hovering over the roof and facing away from
+    # it cannot do. Measured (48 px, 64 samples, 18 lights): with return lights 61 % error
+    # and 0.39 of the energy, without 84 % and 0.16 (the truth's own noise 4 %).
+    def measured(fixed):
+        return evaluate(bpy.context, EvaluateSettings(
+            bake=BakeSettings(resolution=32, mode="adaptive", light_model="AREA", fixed=fixed),
+            image_px=48, truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
+            light_noise=False)).baked.cycles.error
+
+    with_return, without = measured(()), measured(("return",))
+    assert with_return.energy_ratio > 1.8 * without.energy_ratio
+    assert with_return.block_relative_l1 < without.block_relative_l1 - 0.1
