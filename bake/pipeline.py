@@ -361,7 +361,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         decisions += found
         if settings.shadows == "AUTO":
             shadows = ownership.lights_needing_shadows(
-                lights.positions_m - rsm.origin_m, lights.directions, lights.labels, local_m,
+                lights.positions_m, lights.directions, lights.labels, local_m,
                 reach_m=4.0 * limits.distance_m,
                 clearance_m=max(limits.depth_m, rsm.texel_size_m))
         else:

@@ -27,7 +27,7 @@ def _lights(scene):
         rows.append({"location": np.array(ob.location), "aim": np.array(aim),
                      "energy": ob.data.energy, "color": np.array(ob.data.color),
                      "flux": np.array(ob.indirect_spotlight.flux_w),
-                     "sun": ob.indirect_spotlight.sun.name})
+                     "sun": ob.indirect_spotlight.sun.name, "shadow": ob.data.use_shadow})
     return rows
 
 
@@ -83,6 +83,8 @@ def test_a_level_20_km_away_bakes_the_lights_of_the_level_at_the_origin_shifted(
         assert b["energy"] == pytest.approx(a["energy"], rel=1e-6)
         np.testing.assert_allclose(b["color"], a["color"], rtol=1e-6)
         np.testing.assert_allclose(b["aim"], a["aim"], atol=1e-6)
+        assert b["shadow"] == a["shadow"]
+    assert any(a["shadow"] for a in near)  # the blocks shadow each other
     np.testing.assert_allclose(far_report.flux_texels_w, near_report.flux_texels_w, rtol=1e-9)
 
     # The float64 lights, before they become Blender objects.
