@@ -12,13 +12,14 @@ A ray returns when it lands:
 Such a cluster gets a second light, its return light: the same light turned round, carrying
 that share of the cluster's flux, so the pair carries exactly the cluster's flux.
 
-Measured on the suite (RSM 128, 96 px, 128 samples, adaptive area lights, 125 lights; 65,536
-rays): monastery 4.0 % of the flux returns; with a return light on every cluster (240 lights)
-block error 44.2 % -> 35.0 %, energy 0.609 -> 0.751; within the budget of 125 (84 clusters,
-41 return lights) 42.4 % / 0.669. Cornell box, interior and outdoor blocks: 0.0 % returns,
-no return light. Without the plane test 11.4 % returned and the error rose to 41.7 %; without
-the facing test 6.2 % (35.4 %): the light landing on walls beside the cluster and under eaves
-is not the cluster's to send back.
+Measured on the suite (RSM 128, 96 px, 128 samples, adaptive area lights at 2%): the
+monastery returns 5.0 % of its flux; 25 of its 125 lights are return lights, block error
+44.2 % -> 38.6 %, energy 0.609 -> 0.682. The Cornell box returns 0.01 %, interior and
+outdoor blocks 0.0 %. An experiment with a variant of the last test (the nearest texel within
+1.5 texels in the same cluster) and a return light on every cluster (240 lights): 35.0 % /
+0.751; without the plane test 11.4 % of the flux "returned" and the error was 41.7 %
+(light landing on walls beside a cluster is not its to send back); without the facing test
+6.2 % and 35.4 %.
 """
 
 from __future__ import annotations
