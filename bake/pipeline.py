@@ -299,8 +299,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         def clustered(light_budget):
             """(lights, limits, local_m, reach_m, decisions, area placement) at this budget."""
             found = []
-            steps = cluster_rsm_steps(rsm, dataclasses.replace(budgeted, light_budget=light_budget),
-                                      sun.color, found, steering)
+            steps = cluster_rsm_steps(
+                rsm, dataclasses.replace(budgeted, light_budget=light_budget), sun.color, found,
+                steering)
             while True:
                 try:
                     fraction = next(steps)
@@ -349,9 +350,10 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 # Fewer clusters, and room in the budget for their return lights; kept only
                 # if some of the fewer clusters still want one.
                 fewer = yield from clustered(returning.clusters_within(budget, wanted))
-                fewer_shares = shares_of(fewer[0], fewer[5][0])
-                fewer_picked = returning.chosen(fewer_shares, fewer[0].flux_w.sum(axis=1),
-                                                max(budget - fewer[0].count, 0))
+                fewer_lights, fewer_clearance_m = fewer[0], fewer[5][0]
+                fewer_shares = shares_of(fewer_lights, fewer_clearance_m)
+                fewer_picked = returning.chosen(fewer_shares, fewer_lights.flux_w.sum(axis=1),
+                                                max(budget - fewer_lights.count, 0))
                 if fewer_picked.any():
                     lights, limits, local_m, light_reach_m, found, placement = fewer
                     shares, picked = fewer_shares, fewer_picked
