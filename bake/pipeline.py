@@ -321,9 +321,13 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 if settings.mode == "adaptive" and lights.count != before:
                     # Merging re-aggregates at the clusters' means: back onto their texels.
                     lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
-            placement = (refine.area_placement(lights, local_m, rsm.normals,
-                                               rsm.surface_area_m2)
-                         if settings.light_model == "AREA" else (None, None, None))
+            placement = (None, None, None)
+            if settings.light_model == "AREA":
+                clearance_m, edges, sides_m, shift_m = refine.area_placement(
+                    lights, local_m, rsm.normals, rsm.surface_area_m2)
+                # Each rectangle centred within its texels' extent, in its plane.
+                lights = refine.moved(lights, shift_m, local_m)
+                placement = (clearance_m, edges, sides_m)
             return lights, limits, local_m, light_reach_m, found, placement
 
         lights, limits, local_m, light_reach_m, found, placement = \

@@ -314,24 +314,45 @@ def budget_decision(report) -> Decision:
                  "light_model": settings["light_model"]})
 
 
+def moved(lights: AggregateLights, shift_m: np.ndarray, positions_m: np.ndarray
+          ) -> AggregateLights:
+    """The lights moved by shift_m (k, 3) m each, their radius_m measured again from the
+    texel positions_m (n, 3) m (the farthest texel: what a kept light owns on re-bake)."""
+    moved_m = lights.positions_m + shift_m
+    radius_m = np.zeros(lights.count)
+    np.maximum.at(radius_m, lights.labels,
+                  np.linalg.norm(positions_m - moved_m[lights.labels], axis=1))
+    return replace(lights, positions_m=moved_m, radius_m=radius_m)
+
+
 MAX_ASPECT = 16.0
 """An area light is at most this many times longer than wide."""
 
+ORIENTATIONS = 8
+"""Turns of an area light tried in a quarter circle for its texels' smallest bounding box."""
+
 
 def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
-                   area_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(clearance (k,) m, edge direction (k, 3) unit, sides (k, 2) m) of a rectangular area
-    light of each light's area: shaped and turned as its texels lie, and raised to clear
-    its surface.
+                   area_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(clearance (k,) m, edge direction (k, 3) unit, sides (k, 2) m, shift (k, 3) m) of a
+    rectangular area light of each light's area: shaped, turned and placed as its texels lie,
+    and raised to clear its surface. The light's centre is its position plus shift.
 
-    Shape: the texels' area-weighted spread in the light's plane gives the rectangle's axes
-    and the ratio of its sides (at most MAX_ASPECT); its area is the cluster's. A square of
-    a long cluster (a strip along a wall) would reach through the wall beside it and send
-    that share of its light behind it.
+    Shape: the texels' area-weighted spread in the light's plane gives the ratio of the
+    rectangle's sides (at most MAX_ASPECT); its area is the cluster's. A square of a long
+    cluster (a strip along a wall) would reach through the wall beside it and send that
+    share of its light behind it.
+    Turn and place: of ORIENTATIONS turns in a quarter circle, the one whose bounding box of
+    the texels is smallest (a cluster cut off by a corner lines up with the corner), then
+    the rectangle is kept within that box (shifted in its plane, and shortened where the box
+    is shorter). Centred on its anchor texel, a rectangle reached past its cluster's last
+    texels: over a concave corner it hung through the other surface, whose side of it lit
+    nothing, and left a dark gap at the corner on its own side (a sunlit floor meeting a
+    sunlit wall, RSM 64: energy 0.982, error 3.6%; kept within the box 0.995, 2.5%).
     Clearance: its axis is its texels' mean normal, which can tilt against the surface it
     sits on (a cluster that reaches round an edge or over a rough roof); tilted, it cuts
     through that surface and lights it from the wrong side (measured with disks: bright
-    ellipses on the Cornell box's walls). It rises by its half-extent along the tilt (the
+    ellipses on the Cornell box's walls). It rises by its reach along the tilt (the
     surface normal seen in its plane) times the sine of the tilt. Raising it over the
     highest of its texels as well measured worse with disks (monastery 55.6% against 39.5%).
     positions_m, normals : (n, 3), area_m2 : (n,) m² of the texels lights.labels index, in
@@ -339,7 +360,7 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
     """
     k = lights.count
     if k == 0:
-        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2))
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2)), np.zeros((0, 3))
     labels = lights.labels
     axis = lights.directions
     # A frame (u, v) in each light's plane.
@@ -352,40 +373,81 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
     offset = positions_m - lights.positions_m[labels]
     pu = np.einsum("ij,ij->i", offset, u[labels])
     pv = np.einsum("ij,ij->i", offset, v[labels])
+    # Texels in light order; starts: each light's first row (every light has texels).
+    order = np.lexsort((np.einsum("ij,ij->i", offset, offset), labels))
+    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
+    # A texel reaches about half its footprint's side past its centre (a footprint on a
+    # sloped surface is longer along the slope; this is the geometric mean), so a light of
+    # one texel keeps its square.
+    pu_sorted, pv_sorted, half = pu[order], pv[order], 0.5 * np.sqrt(weight[order])
 
+    def box(angle):
+        """(low (k, 2), high (k, 2)) m: the texels' extent along the frame turned by angle."""
+        cos, sin = np.cos(angle)[labels[order]], np.sin(angle)[labels[order]]
+        along, across = cos * pu_sorted + sin * pv_sorted, cos * pv_sorted - sin * pu_sorted
+        low = np.column_stack([np.minimum.reduceat(along - half, starts),
+                               np.minimum.reduceat(across - half, starts)])
+        high = np.column_stack([np.maximum.reduceat(along + half, starts),
+                                np.maximum.reduceat(across + half, starts)])
+        return low, high
+
+    # The smallest bounding box among the turns, starting from the spread's principal axis.
     def mean(values):
         return np.bincount(labels, weights=weight * values, minlength=k) / total
 
     mu, mv = mean(pu), mean(pv)
     cuu, cvv, cuv = mean(pu * pu) - mu * mu, mean(pv * pv) - mv * mv, mean(pu * pv) - mu * mv
-    # The 2 x 2 spread's eigenvalues and the direction of the larger one.
-    half_gap = np.sqrt(np.maximum(((cuu - cvv) / 2.0) ** 2 + cuv ** 2, 0.0))
-    large = np.maximum((cuu + cvv) / 2.0 + half_gap, 0.0)
-    small = np.maximum((cuu + cvv) / 2.0 - half_gap, 0.0)
     angle = 0.5 * np.arctan2(2.0 * cuv, cuu - cvv)
-    edge = np.cos(angle)[:, None] * u + np.sin(angle)[:, None] * v
-    aspect = np.sqrt(np.clip(large / np.maximum(small, 1e-300), 1.0, MAX_ASPECT ** 2))
-    short = np.sqrt(np.maximum(lights.area_m2, 0.0) / aspect)
-    sides = np.column_stack([aspect * short, short])
+    best_angle, (low, high) = angle, box(angle)
+    for turn_index in range(1, ORIENTATIONS):
+        candidate = angle + turn_index * (np.pi / 2.0) / ORIENTATIONS
+        candidate_low, candidate_high = box(candidate)
+        smaller = (np.prod(candidate_high - candidate_low, axis=1)
+                   < np.prod(high - low, axis=1) * (1.0 - 1e-9))
+        best_angle = np.where(smaller, candidate, best_angle)
+        low = np.where(smaller[:, None], candidate_low, low)
+        high = np.where(smaller[:, None], candidate_high, high)
+    cos, sin = np.cos(best_angle), np.sin(best_angle)
+    edge = cos[:, None] * u + sin[:, None] * v
+    other = np.cross(axis, edge)
+    # The spread along the chosen axes gives the side ratio.
+    c_edge = cos * cos * cuu + sin * sin * cvv + 2.0 * sin * cos * cuv
+    c_other = sin * sin * cuu + cos * cos * cvv - 2.0 * sin * cos * cuv
+    aspect = np.sqrt(np.clip(np.maximum(c_edge, 0.0) / np.maximum(c_other, 1e-300),
+                             1.0 / MAX_ASPECT ** 2, MAX_ASPECT ** 2))
+    area = np.maximum(lights.area_m2, 0.0)
+    sides = np.column_stack([np.sqrt(area * aspect), np.sqrt(area / aspect)])
     # Tilt against the surface under the light (its nearest texel).
-    distance2 = np.einsum("ij,ij->i", offset, offset)
-    order = np.lexsort((distance2, labels))
-    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
-    under = normals[order[starts]]  # every light has texels: one row per light, in order
+    under = normals[order[starts]]
     sine = np.linalg.norm(np.cross(axis, under), axis=1)
     along = under - np.einsum("ij,ij->i", under, axis)[:, None] * axis
     length = np.linalg.norm(along, axis=1, keepdims=True)
     along = along / np.where(length > 1e-12, length, 1.0)
-    other = np.cross(axis, edge)
-    reach = (sides[:, 0] / 2.0 * np.abs(np.einsum("ij,ij->i", along, edge))
-             + sides[:, 1] / 2.0 * np.abs(np.einsum("ij,ij->i", along, other)))
     # Where the rectangle would have to rise higher than a square of the same area turned
     # with a side across the tilt, the square it is: the closer to its surface, the truer
     # its near field (monastery, RSM 128: 47.7% with rectangles everywhere, 45.7% with
     # turned squares everywhere).
-    square = light_models.square_side_m(lights.area_m2)
+    square = light_models.square_side_m(area)
+    reach = (sides[:, 0] / 2.0 * np.abs(np.einsum("ij,ij->i", along, edge))
+             + sides[:, 1] / 2.0 * np.abs(np.einsum("ij,ij->i", along, other)))
     turn = reach > square / 2.0 * (1.0 + 1e-9)
-    edge = np.where(turn[:, None], along, edge)
-    sides = np.where(turn[:, None], square[:, None], sides)
-    reach = np.where(turn, square / 2.0, reach)
-    return reach * sine, edge, sides
+    if turn.any():
+        edge = np.where(turn[:, None], along, edge)
+        other = np.cross(axis, edge)
+        sides = np.where(turn[:, None], square[:, None], sides)
+        turned = np.arctan2(np.einsum("ij,ij->i", edge, v), np.einsum("ij,ij->i", edge, u))
+        turned_low, turned_high = box(turned)
+        low = np.where(turn[:, None], turned_low, low)
+        high = np.where(turn[:, None], turned_high, high)
+    # Within the box: shortened where it is shorter (the other side longer instead, as far
+    # as the box allows, to keep the cluster's area), shifted as little as keeps it inside.
+    extent = np.maximum(high - low, 1e-9)
+    sides = np.minimum(sides, extent)
+    sides[:, 1] = np.minimum(np.maximum(sides[:, 1], area / sides[:, 0]), extent[:, 1])
+    sides[:, 0] = np.minimum(np.maximum(sides[:, 0], area / sides[:, 1]), extent[:, 0])
+    centre = np.clip(0.0, low + sides / 2.0, high - sides / 2.0)
+    shift = centre[:, :1] * edge + centre[:, 1:] * other
+    reach = (np.abs(np.einsum("ij,ij->i", along, shift))
+             + sides[:, 0] / 2.0 * np.abs(np.einsum("ij,ij->i", along, edge))
+             + sides[:, 1] / 2.0 * np.abs(np.einsum("ij,ij->i", along, other)))
+    return reach * sine, edge, sides, shift

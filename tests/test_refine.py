@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -149,7 +151,7 @@ def test_area_lights_take_their_clusters_shape_and_rise_clear_of_a_tilt():
     one = np.zeros(int(strip.sum()), dtype=np.int64)
     light = refine.anchored(aggregate(one, p[strip], n[strip], f[strip], a[strip]), p[strip],
                             n[strip], t)
-    clearance, edge, sides = refine.area_placement(light, p[strip], n[strip], a[strip])
+    clearance, edge, sides, shift = refine.area_placement(light, p[strip], n[strip], a[strip])
     assert clearance == pytest.approx([0.0], abs=1e-12)
     np.testing.assert_allclose(sides, [[3.0, 0.5]], rtol=0.02)  # a grid of texels, not a sheet
     assert abs(edge[0] @ [1.0, 0.0, 0.0]) == pytest.approx(1.0)
@@ -159,10 +161,58 @@ def test_area_lights_take_their_clusters_shape_and_rise_clear_of_a_tilt():
     # its area turned with a side across the tilt would (which it then is).
     labels = np.zeros(len(p), dtype=np.int64)
     both = refine.anchored(aggregate(labels, p, n, f, a), p, n, t)
-    clearance, edge, sides = refine.area_placement(both, p, n, a)
+    clearance, edge, sides, shift = refine.area_placement(both, p, n, a)
     sine = np.linalg.norm(np.cross(both.directions[0], [0.0, 0.0, 1.0]))
     assert 0.3 < sine < 0.6
     assert 0.0 < clearance[0] <= np.sqrt(both.area_m2[0]) / 2.0 * sine * (1 + 1e-9)
-    assert sides.prod() == pytest.approx(both.area_m2[0])
+    # Seen along its tilted axis the texels cover less than their area: the rectangle keeps
+    # within what they cover.
+    assert 0.5 * both.area_m2[0] < sides.prod() < both.area_m2[0]
     assert abs(edge[0] @ both.directions[0]) < 1e-12  # in the light's plane
     assert np.linalg.norm(edge[0]) == pytest.approx(1.0)
+
+
+def _patch(side_m, texel_m, turn_deg):
+    """A square patch of floor texels, side_m a side, turned turn_deg about z: (p, n, f, a)."""
+    g = np.arange(0.0, side_m, texel_m) + texel_m / 2 - side_m / 2
+    x, y = (c.ravel() for c in np.meshgrid(g, g))
+    c, s = np.cos(np.radians(turn_deg)), np.sin(np.radians(turn_deg))
+    p = np.c_[c * x - s * y, s * x + c * y, np.zeros(x.size)]
+    n = np.tile([0.0, 0.0, 1.0], (len(p), 1))
+    return p, n, np.full((len(p), 3), 0.01), np.full(len(p), texel_m ** 2)
+
+
+def test_an_area_light_lines_up_with_its_patch_and_stays_within_it():
+    # A 2 m square of 0.1 m texels turned 30 degrees: its spread is round, so only the
+    # bounding-box turns find its sides (within half a turn step, 5.6 degrees).
+    p, n, f, a = _patch(2.0, 0.1, 30.0)
+    one = np.zeros(len(p), dtype=np.int64)
+    light = refine.anchored(aggregate(one, p, n, f, a), p, n, 0.1)
+    clearance, edge, sides, shift = refine.area_placement(light, p, n, a)
+    angle = np.degrees(np.arctan2(edge[0, 1], edge[0, 0])) % 90.0
+    assert abs(angle - 30.0) <= 45.0 / refine.ORIENTATIONS + 1e-9
+    assert sides.prod() == pytest.approx(light.area_m2[0], rel=1e-9)
+    # Anchored on a corner texel instead, the rectangle moves back over the patch: its centre
+    # within a texel of the patch's.
+    corner = int(np.argmax(p[:, 0]))
+    at_corner = dataclasses.replace(light, positions_m=p[corner][None, :])
+    clearance, edge, sides, shift = refine.area_placement(at_corner, p, n, a)
+    assert np.linalg.norm(p[corner] + shift[0] - p.mean(axis=0)) < 0.1
+    assert clearance == pytest.approx([0.0], abs=1e-12)
+    assert abs(shift[0] @ n[0]) < 1e-12  # in its plane
+    moved = refine.moved(at_corner, shift, p)
+    np.testing.assert_allclose(moved.positions_m, p[corner] + shift)
+    assert moved.radius_m[0] == pytest.approx(np.linalg.norm(p - moved.positions_m[0], axis=1).max())
+
+
+def test_an_area_light_is_no_longer_than_its_cluster():
+    # A 3 x 0.5 m strip: the spread of a grid of texel centres asks for a rectangle 0.25% too
+    # long; kept within the strip, it is the strip, area kept.
+    p, n, f, a, t = _room()
+    strip = (n[:, 2] > 0.5) & (p[:, 1] < 0.5)
+    one = np.zeros(int(strip.sum()), dtype=np.int64)
+    light = refine.anchored(aggregate(one, p[strip], n[strip], f[strip], a[strip]), p[strip],
+                            n[strip], t)
+    clearance, edge, sides, shift = refine.area_placement(light, p[strip], n[strip], a[strip])
+    np.testing.assert_allclose(sides, [[3.0, 0.5]], rtol=1e-9)
+    np.testing.assert_allclose(light.positions_m[0] + shift[0], [1.5, 0.25, 0.0], atol=1e-9)
