@@ -7,7 +7,8 @@ receivers) is largest, until the budget is spent or the estimated error reaches 
 A split cuts a cluster in two across the principal axis of its texels' (position, normal)
 spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
 texel nearest the cluster's mean, so it lies on a lit surface (never inside geometry, as a
-mean can) and the light model's offset takes it off that surface.
+mean can) and the light model's offset takes it off that surface; an area light then moves
+in its plane to keep within its texels (area_placement).
 
 Everything is computed from the texels as a set: groups are ordered by a hash of each
 texel's position (estimate.position_hash), ties broken by it, and the final labels numbered
