@@ -11,6 +11,11 @@ Figures, summed over the masked pixels and the three channels:
                      away most of the sampling noise)
   relative RMSE      sqrt(mean((b - g)^2)) / mean(g)
   energy ratio       sum(b) / sum(g)
+  hot blocks         the share of the lit blocks (blocks holding at least LIT_BLOCK_SHARE of the
+                     mean block's light, all channels together) where b is more than
+                     SPOT_RATIO times g: hot spots
+  dark blocks        the share of the lit blocks where b is less than g / SPOT_RATIO: patches
+                     left dark (a corner the lights cannot reach)
 """
 
 from __future__ import annotations
@@ -21,6 +26,14 @@ import numpy as np
 
 BLOCK_PX = 4
 """Edge of the averaging blocks, pixels."""
+
+SPOT_RATIO = 1.5
+"""A block more than this many times as bright as the reference is hot, less than its inverse
+dark."""
+
+LIT_BLOCK_SHARE = 0.25
+"""Blocks with less than this share of the mean block's reference light do not count as lit
+(their ratios are mostly the sampling noise of very little light)."""
 
 DIFFERENCE_RANGE = 0.5
 """Difference images show 0..DIFFERENCE_RANGE (of the display scale) as black..white, as the
@@ -35,6 +48,10 @@ class Comparison:
     block_relative_l1: float
     relative_rmse: float
     energy_ratio: float
+    hot_blocks: float = 0.0
+    """Share of the lit blocks more than SPOT_RATIO times as bright as the reference."""
+    dark_blocks: float = 0.0
+    """Share of the lit blocks less than 1 / SPOT_RATIO as bright as the reference."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -48,6 +65,8 @@ class Comparison:
             "block_relative_l1": self.block_relative_l1 <= noise.block_relative_l1,
             "relative_rmse": self.relative_rmse <= noise.relative_rmse,
             "energy_ratio": abs(self.energy_ratio - 1.0) <= abs(noise.energy_ratio - 1.0),
+            "hot_blocks": self.hot_blocks <= noise.hot_blocks,
+            "dark_blocks": self.dark_blocks <= noise.dark_blocks,
         }
 
 
@@ -89,11 +108,15 @@ def compare(estimate: np.ndarray, reference: np.ndarray, mask: np.ndarray,
     if not np.isfinite(total) or total <= 0.0:
         raise ValueError("the reference image has no light on the surfaces the camera sees")
     blocks_b, blocks_g = block_sums(estimate, mask, block), block_sums(reference, mask, block)
+    light_b, light_g = blocks_b.sum(axis=2), blocks_g.sum(axis=2)
+    lit = light_g >= LIT_BLOCK_SHARE * light_g.mean()
     return Comparison(
         relative_l1=float(np.abs(b - g).sum() / total),
         block_relative_l1=float(np.abs(blocks_b - blocks_g).sum() / blocks_g.sum()),
         relative_rmse=float(np.sqrt(np.mean((b - g) ** 2)) / np.mean(g)),
         energy_ratio=float(b.sum() / total),
+        hot_blocks=float(np.mean(light_b[lit] > SPOT_RATIO * light_g[lit])),
+        dark_blocks=float(np.mean(light_b[lit] * SPOT_RATIO < light_g[lit])),
     )
 
 

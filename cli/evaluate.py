@@ -46,7 +46,8 @@ def _summary(evaluation) -> str:
     error = baked.cycles.error
     text = (f"Evaluated {baked.report.lights} lights: error {error.block_relative_l1:.1%} "
             f"(4x4 blocks; ground-truth noise {truth.noise.block_relative_l1:.1%}), "
-            f"energy ratio {error.energy_ratio:.3f}")
+            f"energy ratio {error.energy_ratio:.3f}, hot spots {error.hot_blocks:.1%} and dark "
+            f"patches {error.dark_blocks:.1%} of the lit blocks")
     if evaluation.per_texel is not None:
         text += (f"; one light per texel: error "
                  f"{evaluation.per_texel.cycles.error.block_relative_l1:.1%}")

@@ -188,6 +188,14 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     eval_energy_ratio: FloatProperty(
         name="Energy Ratio", default=0.0,
         description="Light the camera sees from the baked lights over the ground truth's")
+    eval_hot_blocks: FloatProperty(
+        name="Hot Spots", default=0.0,
+        description="Share of the lit 4x4-pixel blocks more than 1.5 times as bright as the "
+                    "ground truth")
+    eval_dark_blocks: FloatProperty(
+        name="Dark Patches", default=0.0,
+        description="Share of the lit 4x4-pixel blocks less than 1/1.5 as bright as the "
+                    "ground truth (corners the lights do not reach)")
     eval_eevee_error: FloatProperty(
         name="EEVEE Error", default=-1.0,
         description="The error of the lights rendered with EEVEE; negative: not rendered")
@@ -231,6 +239,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.eval_error = baked.cycles.error.block_relative_l1
         self.eval_noise = evaluation.truth.noise.block_relative_l1
         self.eval_energy_ratio = baked.cycles.error.energy_ratio
+        self.eval_hot_blocks = baked.cycles.error.hot_blocks
+        self.eval_dark_blocks = baked.cycles.error.dark_blocks
         eevee = baked.eevee.error if baked.eevee is not None else None
         self.eval_eevee_error = eevee.block_relative_l1 if eevee is not None else -1.0
         self.eval_lights = baked.report.lights

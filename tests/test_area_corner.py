@@ -58,13 +58,22 @@ def test_no_area_light_hangs_through_the_corner(corner):
     assert report.flux_relative_error < 1e-5
 
 
-def test_the_corner_keeps_its_light_against_cycles(corner):
-    # Measured (48 px, 64 samples, 13 lights; bpy 4.2.23, 4.5.15, 5.3.0): energy 0.974-0.975
-    # of Cycles' one-bounce truth and 4.8-4.9 % error; with the rectangles centred on their
-    # anchor texels 0.958-0.959 and 7.1 % (the truth's own noise 1.5 %).
-    error = evaluate(bpy.context, EvaluateSettings(
-        bake=BakeSettings(resolution=32, mode="adaptive", light_model="AREA"),
+def _measured(mode, model):
+    return evaluate(bpy.context, EvaluateSettings(
+        bake=BakeSettings(resolution=32, mode=mode, light_model=model),
         image_px=48, truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
         light_noise=False)).baked.cycles.error
+
+
+def test_the_corner_keeps_its_light_against_cycles_without_hot_spots(corner):
+    # Measured (48 px, 64 samples, 13 lights; bpy 4.2.23, 4.5.15, 5.3.0): energy 0.974-0.975
+    # of Cycles' one-bounce truth and 4.8 % error, no hot or dark block; with the rectangles
+    # centred on their anchor texels 0.958-0.959 and 7.1 % (the truth's own noise 1.5 %).
+    error = _measured("adaptive", "AREA")
     assert error.energy_ratio > 0.967
     assert error.block_relative_l1 < 0.06
+    assert error.hot_blocks == 0.0 and error.dark_blocks < 0.02
+    # The thesis's spots, one texel off their surfaces, leave the corner dark and show hot
+    # spots: measured 5.4 % of the lit blocks hot, 29.7 % dark, energy 0.836.
+    spots = _measured("thesis", "SPOT")
+    assert spots.hot_blocks > 0.02 and spots.dark_blocks > 0.2

@@ -50,7 +50,8 @@ def baked_cornell(addon):
 
 
 def _finite_figures(figures):
-    assert set(figures) == {"relative_l1", "block_relative_l1", "relative_rmse", "energy_ratio"}
+    assert set(figures) == {"relative_l1", "block_relative_l1", "relative_rmse", "energy_ratio",
+                            "hot_blocks", "dark_blocks"}
     assert all(math.isfinite(value) and value >= 0.0 for value in figures.values()), figures
 
 

@@ -89,7 +89,25 @@ def test_errors_below_the_noise_are_flagged():
     error = metrics.Comparison(relative_l1=0.15, block_relative_l1=0.08, relative_rmse=0.3,
                                energy_ratio=0.995)
     assert error.within(noise) == {"relative_l1": True, "block_relative_l1": False,
-                                   "relative_rmse": True, "energy_ratio": True}
+                                   "relative_rmse": True, "energy_ratio": True,
+                                   "hot_blocks": True, "dark_blocks": True}
+
+
+def test_hot_and_dark_blocks_are_counted_among_the_lit_ones():
+    # 4 x 4 blocks of 4 x 4 px: one block twice as bright, one at half, one unlit block
+    # (a tenth of the light: too dim to count) five times as bright.
+    reference = np.ones((16, 16))
+    reference[12:, 12:] = 0.1
+    estimate = reference.copy()
+    estimate[0:4, 0:4] *= 2.0
+    estimate[4:8, 0:4] *= 0.5
+    estimate[8:12, 0:4] *= 1.4  # within the ratio
+    estimate[12:, 12:] *= 5.0
+    result = metrics.compare(grey(estimate), grey(reference), np.ones((16, 16), bool))
+    assert result.hot_blocks == pytest.approx(1 / 15)
+    assert result.dark_blocks == pytest.approx(1 / 15)
+    same = metrics.compare(grey(reference), grey(reference), np.ones((16, 16), bool))
+    assert same.hot_blocks == same.dark_blocks == 0.0
 
 
 def test_difference_image_remaps_half_the_scale_to_white():

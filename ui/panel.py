@@ -116,6 +116,8 @@ def evaluation_lines(settings) -> list[str]:
         eevee = (f", EEVEE {settings.eval_eevee_error:.1%}"
                  if settings.eval_eevee_error >= 0.0 else "")
         lines.append(f"energy {settings.eval_energy_ratio:.2f}{eevee}")
+        lines.append(f"hot spots {settings.eval_hot_blocks:.1%}, dark patches "
+                     f"{settings.eval_dark_blocks:.1%} of lit blocks")
     if settings.last_texels and settings.last_resolution:
         step = next_resolution_step(settings.last_resolution, settings.last_texels,
                                     settings.last_lights, settings.last_capture_s,
