@@ -332,6 +332,27 @@ MAX_ASPECT = 16.0
 ORIENTATIONS = 8
 """Turns of an area light tried in a quarter circle for its texels' smallest bounding box."""
 
+ELONGATED = 0.1
+"""A cluster's spread is elongated where its eigenvalues differ by more than this share of
+their mean: then its principal axis is a candidate turn as well."""
+
+
+def _quarter_turned_box(low: np.ndarray, high: np.ndarray, quarter: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The box low, high (k, 2), m along (edge, other), along axes turned back by quarter (k,)
+    quarter turns each."""
+    low, high = low.copy(), high.copy()
+    for _ in range(3):
+        turn = quarter > 0
+        # Turned back a quarter, the edge is the old other axis reversed, the other the old
+        # edge.
+        new_low = np.column_stack([-high[:, 1], low[:, 0]])
+        new_high = np.column_stack([-low[:, 1], high[:, 0]])
+        low = np.where(turn[:, None], new_low, low)
+        high = np.where(turn[:, None], new_high, high)
+        quarter = np.where(turn, quarter - 1, quarter)
+    return low, high
+
 
 def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
                    area_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -343,8 +364,10 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
     rectangle's sides (at most MAX_ASPECT); its area is the cluster's. A square of a long
     cluster (a strip along a wall) would reach through the wall beside it and send that
     share of its light behind it.
-    Turn and place: of ORIENTATIONS turns in a quarter circle, the one whose bounding box of
-    the texels is smallest (a cluster cut off by a corner lines up with the corner), then
+    Turn and place: of ORIENTATIONS fixed turns in a quarter circle (from the light's frame,
+    which world-aligned surfaces share) and, where the spread is elongated, its principal
+    axis, the one whose bounding box of the texels is smallest (a cluster cut off by a
+    corner lines up with the corner), then
     the rectangle is kept within that box (shifted in its plane, and shortened where the box
     is shorter). Centred on its anchor texel, a rectangle reached past its cluster's last
     texels: over a concave corner it hung through the other surface, whose side of it lit
@@ -392,22 +415,34 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
                                 np.maximum.reduceat(across + half, starts)])
         return low, high
 
-    # The smallest bounding box among the turns, starting from the spread's principal axis.
+    # The smallest bounding box among the turns: ORIENTATIONS fixed turns from u and, where
+    # the spread is clearly longer one way, its principal axis (tried first; a round
+    # spread's axis is rounding noise, and the texels' order must not turn the light).
     def mean(values):
         return np.bincount(labels, weights=weight * values, minlength=k) / total
 
     mu, mv = mean(pu), mean(pv)
     cuu, cvv, cuv = mean(pu * pu) - mu * mu, mean(pv * pv) - mv * mv, mean(pu * pv) - mu * mv
-    angle = 0.5 * np.arctan2(2.0 * cuv, cuu - cvv)
-    best_angle, (low, high) = angle, box(angle)
-    for turn_index in range(1, ORIENTATIONS):
-        candidate = angle + turn_index * (np.pi / 2.0) / ORIENTATIONS
+    half_gap = np.sqrt(((cuu - cvv) / 2.0) ** 2 + cuv ** 2)
+    elongated = half_gap > ELONGATED * (cuu + cvv) / 2.0
+    best_angle = np.where(elongated, 0.5 * np.arctan2(2.0 * cuv, cuu - cvv), 0.0)
+    low, high = box(best_angle)
+    for turn_index in range(ORIENTATIONS):
+        candidate = np.full(k, turn_index * (np.pi / 2.0) / ORIENTATIONS)
         candidate_low, candidate_high = box(candidate)
         smaller = (np.prod(candidate_high - candidate_low, axis=1)
                    < np.prod(high - low, axis=1) * (1.0 - 1e-9))
         best_angle = np.where(smaller, candidate, best_angle)
         low = np.where(smaller[:, None], candidate_low, low)
         high = np.where(smaller[:, None], candidate_high, high)
+    # A rectangle turned by a quarter is the same one: one turn in [0, pi/2) for each, its
+    # box's sides swapped and mirrored to match.
+    # (A turn within rounding of a quarter counts as that quarter, so that the order of the
+    # texels does not swap an axis-aligned rectangle's sides.)
+    quarters = np.floor(best_angle / (np.pi / 2.0) + 1e-9)
+    best_angle = np.maximum(best_angle - quarters * (np.pi / 2.0), 0.0)
+    quarter = quarters.astype(np.int64) % 4
+    low, high = _quarter_turned_box(low, high, quarter)
     cos, sin = np.cos(best_angle), np.sin(best_angle)
     edge = cos[:, None] * u + sin[:, None] * v
     other = np.cross(axis, edge)

@@ -43,7 +43,7 @@ def _rectangle_corners(ob):
 def test_no_area_light_hangs_through_the_corner(corner):
     # Centred on its anchor texel, a wall light reached 0.20 m under the floor (RSM 32:
     # texel footprints about 0.2 m). Kept within its texels' extent, a rectangle reaches at
-    # most about half a texel past its last one: 0.06 m here.
+    # most about half a texel past its last one: 0.023 m here.
     report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
     lights = emit.generated_lights(corner)
     assert len(lights) == report.lights > 4
@@ -51,10 +51,10 @@ def test_no_area_light_hangs_through_the_corner(corner):
         axis = ob.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
         points = _rectangle_corners(ob)
         if abs(axis.x) > 0.9:  # a wall light
-            assert min(p.z for p in points) > -0.1, ob.name
+            assert min(p.z for p in points) > -0.05, ob.name
         else:
             assert axis.z > 0.9
-            assert min(p.x for p in points) > -0.1, ob.name
+            assert min(p.x for p in points) > -0.05, ob.name
     assert report.flux_relative_error < 1e-5
 
 
@@ -66,11 +66,12 @@ def _measured(mode, model):
 
 
 def test_the_corner_keeps_its_light_against_cycles_without_hot_spots(corner):
-    # Measured (48 px, 64 samples, 13 lights; bpy 4.2.23, 4.5.15, 5.3.0): energy 0.974-0.975
-    # of Cycles' one-bounce truth and 4.8 % error, no hot or dark block; with the rectangles
-    # centred on their anchor texels 0.958-0.959 and 7.1 % (the truth's own noise 1.5 %).
+    # Measured (48 px, 64 samples, 13 lights; bpy 4.2.23, 4.5.15, 5.3.0): energy 0.981-0.982
+    # of Cycles' one-bounce truth and 4.5-4.7 % error, no hot or dark block; with the
+    # rectangles centred on their anchor texels 0.958-0.959 and 7.1 % (the truth's own noise
+    # 1.5 %).
     error = _measured("adaptive", "AREA")
-    assert error.energy_ratio > 0.967
+    assert error.energy_ratio > 0.972
     assert error.block_relative_l1 < 0.06
     assert error.hot_blocks == 0.0 and error.dark_blocks < 0.02
     # The thesis's spots, one texel off their surfaces, leave the corner dark and show hot

@@ -70,6 +70,11 @@ def test_deterministic_and_shuffle_stable():
     np.testing.assert_allclose(moved.flux_w, first.flux_w, rtol=1e-12)
     np.testing.assert_array_equal(moved.labels, first.labels[shuffle])
     assert error_moved == pytest.approx(error, rel=1e-9)
+    # Area lights are shaped, turned and placed from the texels as a set as well.
+    placed = refine.area_placement(first, p, n, a)
+    placed_moved = refine.area_placement(moved, p[shuffle], n[shuffle], a[shuffle])
+    for value, value_moved in zip(placed, placed_moved):
+        np.testing.assert_allclose(value_moved, value, atol=1e-12)
 
 
 def test_estimate_is_small_for_an_area_light_per_texel_and_large_for_one_light():
@@ -153,8 +158,10 @@ def test_area_lights_take_their_clusters_shape_and_rise_clear_of_a_tilt():
                             n[strip], t)
     clearance, edge, sides, shift = refine.area_placement(light, p[strip], n[strip], a[strip])
     assert clearance == pytest.approx([0.0], abs=1e-12)
-    np.testing.assert_allclose(sides, [[3.0, 0.5]], rtol=0.02)  # a grid of texels, not a sheet
-    assert abs(edge[0] @ [1.0, 0.0, 0.0]) == pytest.approx(1.0)
+    # A grid of texels, not a sheet; its long side along x.
+    np.testing.assert_allclose(np.sort(sides[0])[::-1], [3.0, 0.5], rtol=0.02)
+    long = edge[0] if sides[0, 0] >= sides[0, 1] else np.cross(light.directions[0], edge[0])
+    assert abs(long @ [1.0, 0.0, 0.0]) == pytest.approx(1.0)
     assert sides.prod() == pytest.approx(light.area_m2[0])
     # Floor and wall in one light: its axis tilts 45 degrees-ish off the floor it sits on.
     # It rises by its half-extent along the tilt times the sine, never more than a square of
@@ -214,5 +221,5 @@ def test_an_area_light_is_no_longer_than_its_cluster():
     light = refine.anchored(aggregate(one, p[strip], n[strip], f[strip], a[strip]), p[strip],
                             n[strip], t)
     clearance, edge, sides, shift = refine.area_placement(light, p[strip], n[strip], a[strip])
-    np.testing.assert_allclose(sides, [[3.0, 0.5]], rtol=1e-9)
+    np.testing.assert_allclose(np.sort(sides[0])[::-1], [3.0, 0.5], rtol=1e-9)
     np.testing.assert_allclose(light.positions_m[0] + shift[0], [1.5, 0.25, 0.0], atol=1e-9)
