@@ -95,21 +95,38 @@ def is_protected(ob: bpy.types.Object) -> bool:
     return ob.indirect_spotlight.keep or is_edited(ob)
 
 
+def _protected(lights: list[bpy.types.Object]) -> list[bpy.types.Object]:
+    """Of the generated lights, the ones a re-bake keeps: protected ones (is_protected) and
+    the partners of protected or deleted ones. A light and its return light are one
+    cluster's light and share its texels: unpaired, a re-bake after the return light was
+    dimmed baked the cluster again beside it (the return share twice), and a deleted return
+    light came back."""
+    alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
+    chosen = {ob.indirect_spotlight.bake_id for ob in lights if is_protected(ob)}
+    for ob in lights:
+        partner = ob.indirect_spotlight.partner_id
+        if partner and (partner not in alive or partner in chosen):
+            chosen.add(ob.indirect_spotlight.bake_id)
+    return [ob for ob in lights if ob.indirect_spotlight.bake_id in chosen]
+
+
 def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
-    return [ob for ob in generated_lights(scene) if is_protected(ob)]
+    return _protected(generated_lights(scene))
 
 
 def previous_sources(scene: bpy.types.Scene, bounce: int = 1) -> dict[str, tuple]:
     """The previous bake's sources of one bounce per sun name: (positions (k, 3) m,
     normals (k, 3), radii (k,) m, owned (k,) bool). Owned: the light was kept, edited or
     deleted."""
-    alive = {ob.indirect_spotlight.bake_id: ob for ob in generated_lights(scene)}
+    lights = generated_lights(scene)
+    alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
+    kept = set(_protected(lights))
     rows: dict[str, list] = {}
     for source in scene.indirect_spotlights.sources:
         if source.sun is None or source.bounce != bounce:
             continue
         ob = alive.get(source.bake_id)
-        owned = ob is None or is_protected(ob)
+        owned = ob is None or ob in kept
         rows.setdefault(source.sun.name, []).append(
             (tuple(source.position_m), tuple(source.normal), source.radius_m, owned))
     return {sun: tuple(np.array([row[i] for row in found]) for i in range(4))
@@ -200,6 +217,7 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     tag.area_m2 = area_m2
     tag.bounce = bounce
     tag.returns = returns
+    tag.partner_id = 0
     # What the bake set: a difference later means the artist edited the light. Read back
     # from Blender, which stores these in single precision.
     tag.baked_location = ob.matrix_basis.to_translation()
@@ -244,8 +262,8 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
                       lights.directions[row].tolist(), float(lights.radius_m[row]),
                       batch.bounce)
             share = float(shares[row])
-            # The return light shares its light's place and record: a kept one keeps its
-            # texels out of re-bakes as its light does.
+            # The return light shares its light's place and record and follows it: emit
+            # pairs the two (partner_id), and a re-bake keeps both or neither.
             for facing, part, returns in ((1.0, 1.0 - share, False), (-1.0, share, True)):
                 if part <= 0.0:
                     continue
@@ -281,7 +299,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     rows = _rows(batches)
     settings = scene.indirect_spotlights
     existing = sorted(generated_lights(scene), key=lambda ob: ob.name)
-    protected = [ob for ob in existing if is_protected(ob)] if keep_edits else []
+    protected = _protected(existing) if keep_edits else []
     protected_set = set(protected)
     free = [ob for ob in existing if ob not in protected_set]
     reused = [ob for ob in free if ob.data.type in ("SPOT", "AREA")
@@ -311,11 +329,19 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     for bake_id, sun, position, normal, radius, bounce in kept_records:
         _add_source(settings, bake_id, sun, position, normal, radius, bounce)
     objects = reused + created
+    previous = None
     for ob, (light, source) in zip(objects, rows):
         bake_id = settings.next_bake_id
         settings.next_bake_id += 1
         _apply(ob, *light, bake_id=bake_id)
         _add_source(settings, bake_id, *source)
+        if (ob.indirect_spotlight.returns and previous is not None
+                and not previous.indirect_spotlight.returns
+                and (previous.location - ob.location).length < 1e-9):
+            # A return light follows its cluster's light (_rows): the two are partners.
+            ob.indirect_spotlight.partner_id = previous.indirect_spotlight.bake_id
+            previous.indirect_spotlight.partner_id = bake_id
+        previous = ob
     for ob in created:
         collection.objects.link(ob)
     used = set(reused)

@@ -274,6 +274,11 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
         name="Return Light", default=False,
         description="Faces its texels' own surface: carries the share of their bounce light "
                     "that lands back on that surface (a rough roof lighting itself)")
+    partner_id: IntProperty(
+        name="Partner", default=0,
+        description="Bake ID of the other light of this light's cluster (a light and its "
+                    "return light), 0 if none: keeping, editing or deleting one keeps the "
+                    "other through re-bakes")
 
 
 classes = (IndirectSpotlightsSource, IndirectSpotlightsSun, IndirectSpotlightsSettings,

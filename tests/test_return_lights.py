@@ -84,3 +84,57 @@ def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof):
     with_return, without = measured(()), measured(("return",))
     assert with_return.energy_ratio > 1.8 * without.energy_ratio
     assert with_return.block_relative_l1 < without.block_relative_l1 - 0.1
+
+
+def _facing(ob):
+    return ob.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+
+
+@pytest.mark.parametrize("change", ["dim", "delete"])
+def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(roof, change):
+    # A light and its return light carry one cluster's texels, so a re-bake keeps both or
+    # neither. Before they were paired, re-baking after the artist dimmed the return light
+    # baked the cluster again beside it (its return share twice over), and a deleted return
+    # light came back.
+    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
+    lights = emit.generated_lights(roof)
+    twin = max((ob for ob in lights if ob.indirect_spotlight.returns),
+               key=lambda ob: ob.data.energy)
+    (partner,) = [ob for ob in lights if ob.indirect_spotlight.bake_id
+                  == twin.indirect_spotlight.partner_id]
+    assert partner.indirect_spotlight.partner_id == twin.indirect_spotlight.bake_id
+    place, partner_energy = partner.location.copy(), partner.data.energy
+    if change == "dim":
+        twin.data.energy *= 0.5
+    else:
+        bpy.data.objects.remove(twin)
+    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
+    after = emit.generated_lights(roof)
+    here = [ob for ob in after if (ob.location - place).length < 1e-6]
+    up = [ob for ob in here if _facing(ob).z > 0.0]
+    down = [ob for ob in here if _facing(ob).z < 0.0]
+    assert len(up) == 1 and up[0].data.energy == pytest.approx(partner_energy, rel=1e-6)
+    assert len(down) == (1 if change == "dim" else 0)
+    # Its Light properties say why it was kept.
+    assert any("partner was kept, edited or deleted" in text
+               for text in _light_panel_labels(up[0]))
+    # Every other cluster was baked again, its pairs partnered afresh.
+    for ob in after:
+        partner_id = ob.indirect_spotlight.partner_id
+        if ob in here:
+            continue
+        if partner_id:
+            (other,) = [o for o in after if o.indirect_spotlight.bake_id == partner_id]
+            assert other.indirect_spotlight.partner_id == ob.indirect_spotlight.bake_id
+
+
+def _light_panel_labels(ob):
+    from test_hard_cases_bake import _RecordingLayout
+    from indirect_spotlights.ui.panel import DATA_PT_indirect_spotlight
+
+    class Panel:
+        layout = _RecordingLayout()
+
+    with bpy.context.temp_override(object=ob):
+        DATA_PT_indirect_spotlight.draw(Panel, bpy.context)
+    return Panel.layout.labels

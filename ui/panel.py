@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 
 from ..bake.cost import next_resolution_step
-from ..bake.emit import generated_lights, is_edited
+from ..bake.emit import generated_lights, is_edited, protected_lights
 from ..properties.presets import TYPICAL
 
 EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)
@@ -95,8 +95,8 @@ class VIEW3D_PT_indirect_spotlights(bpy.types.Panel):
             for line in settings.last_decisions.splitlines():
                 box.label(text=line, icon="INFO")
         lights = generated_lights(context.scene)
-        kept = sum(1 for ob in lights if ob.indirect_spotlight.keep or is_edited(ob))
-        box.label(text=f"{len(lights)} generated lights, {kept} kept or edited")
+        kept = len(protected_lights(context.scene))
+        box.label(text=f"{len(lights)} generated lights, {kept} kept through re-bakes")
         for warning in _warnings(context):
             box.label(text=warning, icon="ERROR")
         for line in evaluation_lines(settings):
@@ -152,6 +152,9 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         layout.prop(tag, "keep")
         if is_edited(ob):
             layout.label(text="Edited by hand: re-bakes keep it", icon="GREASEPENCIL")
+        elif tag.partner_id and ob in protected_lights(context.scene) and not tag.keep:
+            layout.label(text="Its partner was kept, edited or deleted: re-bakes keep it",
+                         icon="LINKED")
         column = layout.column()
         column.enabled = False
         column.prop(tag, "sun")
@@ -160,6 +163,8 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         column.prop(tag, "area_m2")
         column.prop(tag, "bounce")
         column.prop(tag, "returns")
+        if tag.partner_id:
+            column.prop(tag, "partner_id")
 
 
 class DATA_PT_indirect_sun(_LightDataPanel, bpy.types.Panel):
