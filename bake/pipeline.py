@@ -144,12 +144,16 @@ def cluster_rsm(rsm: ReflectiveShadowMap, settings: BakeSettings,
 
 def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
                       sun_color=(1.0, 1.0, 1.0), decisions: list | None = None,
-                      receivers=None):
+                      receivers=None, history: list | None = None,
+                      earlier: refine.Splits | None = None):
     """Generator: yields the fraction done, returns (lights relative to rsm.origin_m, the
     matching limits used (limits_for_level), the texels' local positions (n, 3) m).
     The colour-test decision (scene_decisions) is appended to `decisions` if given.
     receivers : where the bounce light lands (landing.landing_receivers, relative to
     rsm.origin_m): they steer the adaptive mode; None steers it with the texels.
+    history : a list the adaptive mode appends its refine.Splits to; earlier : an adaptive
+    run's Splits on the same texels and receivers at a larger budget, whose labels at this
+    budget are taken where they tell (the same labels; no estimates to make again).
 
     Clusters relative to the RSM's own render origin: the positions are then exactly those
     the renderer produced, so a level far from the origin clusters as it would at the origin.
@@ -176,9 +180,11 @@ def cluster_rsm_steps(rsm: ReflectiveShadowMap, settings: BakeSettings,
             decisions.append(colour.as_dict())
         if settings.mode == "adaptive":
             budget = settings.light_budget or refine.default_budget(rsm.texel_count)
-            labels, _ = yield from refine.adaptive_label_steps(
-                local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-                budget, settings.error_target, settings.light_model, receivers)
+            labels = earlier.labels_within(budget) if earlier is not None else None
+            if labels is None:
+                labels, _ = yield from refine.adaptive_label_steps(
+                    local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
+                    budget, settings.error_target, settings.light_model, receivers, history)
         else:
             # The lights carry the texels' own flux: smoothing only steers the colour test.
             lights = yield from clustering.cluster_steps(
@@ -296,12 +302,15 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         budget = (budgeted.light_budget or refine.default_budget(rsm.texel_count)
                   if settings.mode == "adaptive" else 0)
 
+        history = []
+
         def clustered(light_budget):
-            """(lights, limits, local_m, reach_m, decisions, area placement) at this budget."""
+            """(lights, limits, local_m, reach_m, decisions, area placement) at this budget.
+            A second call takes its labels from the first one's splits where they tell."""
             found = []
             steps = cluster_rsm_steps(
                 rsm, dataclasses.replace(budgeted, light_budget=light_budget), sun.color, found,
-                steering)
+                steering, history, history[0] if history else None)
             while True:
                 try:
                     fraction = next(steps)

@@ -18,13 +18,16 @@ carries the sum of its texels' flux (clustering.aggregate).
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import estimate, light_models
 from .clustering import AggregateLights, aggregate
 from .decisions import Decision
+
+INITIAL_CLUSTERS = 6
+"""Clusters an adaptive run starts from: one per dominant normal axis and sign."""
 
 SPLIT_SHARE = 0.25
 """At most this share of the lights split in one round: the errors are re-estimated between
@@ -126,8 +129,9 @@ class _Texels:
 
 
 def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
-    """One cluster per dominant normal axis and sign (six at most), or one if budget < 6."""
-    if budget < 6:
+    """One cluster per dominant normal axis and sign (six at most), or one if the budget is
+    less than INITIAL_CLUSTERS."""
+    if budget < INITIAL_CLUSTERS:
         return np.zeros(len(normals), dtype=np.int64)
     axis = np.argmax(np.abs(normals), axis=1)
     bucket = 2 * axis + (normals[np.arange(len(normals)), axis] < 0.0)
@@ -157,9 +161,70 @@ def _split(texels: _Texels, group: np.ndarray) -> np.ndarray | None:
     return side != side[0]
 
 
+@dataclass
+class Splits:
+    """The splits an adaptive run made, round by round: enough to give the labels a run with
+    a smaller budget (same texels, receivers and target) would end with, without its
+    estimates. Each round holds its candidates in rank order and, per candidate, the texels
+    that left it (None: it could not split)."""
+
+    initial: np.ndarray
+    """(n,) int64 labels before the first round."""
+    key: np.ndarray
+    """(n,) the texels' position hashes (estimate.position_hash)."""
+    steering: int
+    """Receivers that steered the splits: a run of another budget must steer with as many."""
+    budget: int
+    """The run's budget: below INITIAL_CLUSTERS a run starts from one cluster instead."""
+    rounds: list = field(default_factory=list)
+
+    def labels_within(self, budget: int) -> np.ndarray | None:
+        """(n,) int64 labels of a run at this budget (numbered as the run numbers them), or
+        None where only that run can tell: a candidate of its last, shorter round that could
+        not split would have left it another round, steered by estimates this run did not
+        make."""
+        if (budget < 1 or _steering(budget) != self.steering
+                or (budget < INITIAL_CLUSTERS) != (self.budget < INITIAL_CLUSTERS)):
+            return None
+        labels = self.initial.copy()
+        k = int(labels.max()) + 1 if len(labels) else 0
+        for ranked, moved in self.rounds:
+            if k >= budget:
+                break
+            take = min(budget - k, max(1, int(SPLIT_SHARE * k)))
+            chosen = ranked[:take]
+            if take < len(ranked) and any(moved[int(cluster)] is None for cluster in chosen):
+                return None
+            # Splits go in label order, as the run makes them.
+            for cluster in sorted(int(cluster) for cluster in chosen):
+                if moved[cluster] is not None:
+                    labels[moved[cluster]] = k
+                    k += 1
+        return _numbered(labels, self.key)
+
+
+def _steering(budget: int) -> int:
+    """Receivers that steer a run of this budget: fewer for large budgets, which bounds the
+    difference vectors (lights x receivers) to _DIFFERENCE_ELEMENTS."""
+    return min(estimate.RECEIVERS, max(64, _DIFFERENCE_ELEMENTS // budget))
+
+
+def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """Labels renumbered by each cluster's smallest key: the same lights get the same numbers
+    whatever the texels' order."""
+    k = int(labels.max()) + 1 if len(labels) else 0
+    first_key = np.full(k, np.iinfo(np.uint64).max, dtype=np.uint64)
+    np.minimum.at(first_key, labels, key)
+    order = np.argsort(first_key, kind="stable")
+    rank = np.empty(k, dtype=np.int64)
+    rank[order] = np.arange(k)
+    return rank[labels]
+
+
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
-                         error_target: float = 0.0, model: str = "SPOT", landing=None):
+                         error_target: float = 0.0, model: str = "SPOT", landing=None,
+                         history: list | None = None):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
     the receivers that steered the splits; estimated_error reports on held-out ones).
 
@@ -169,7 +234,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     0 spends the whole budget. model : the light model the estimate assumes.
     landing : estimate.Landing, receivers where the bounce light lands in the texels' frame
     (landing.py, seed estimate.LANDING_SEED), with or without a visibility test; None: the
-    texels.
+    texels. history : a list to append the run's Splits to (Splits.labels_within gives the
+    labels of smaller budgets).
     The splits aim at one light per texel of the same model (spots at one spot per texel:
     outdoor blocks, RSM 128, 26.3 % against 30.3 % aimed at Lambertian emitters; Cornell box,
     interior, monastery within a point either way), the reported estimate at Lambertian ones.
@@ -179,10 +245,13 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     n = len(positions_m)
     if n == 0:
         return np.empty(0, dtype=np.int64), 0.0
-    steering = min(estimate.RECEIVERS, max(64, _DIFFERENCE_ELEMENTS // budget))
+    steering = _steering(budget)
     texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering,
                      landing=landing, reference=model)
     labels = _initial_labels(texels.normals, budget)
+    splits = Splits(initial=labels.copy(), key=texels.key, steering=steering, budget=budget)
+    if history is not None:
+        history.append(splits)
     k = int(labels.max()) + 1
     capacity = max(budget, k)
     diffs = np.zeros((capacity, len(texels.rx_m)))
@@ -210,8 +279,11 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
         members, starts, found = texels.groups(labels, ranked)
         ends = np.append(starts[1:], len(members))
         changed = []
+        moved = {}
+        splits.rounds.append((ranked, moved))
         for start, end, cluster in zip(starts, ends, found):
             side = _split(texels, members[start:end])
+            moved[int(cluster)] = None if side is None else members[start:end][side]
             if side is None:
                 splittable[cluster] = False
                 continue
@@ -226,12 +298,7 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
         evaluate(changed)
         total += diffs[changed].sum(axis=0)
         error = estimate.relative_error(total, texels.reference)
-    # Number the lights by their smallest key: the same lights get the same numbers
-    # whatever the texels' order.
-    order = np.argsort(first_key[:k], kind="stable")
-    rank = np.empty(k, dtype=np.int64)
-    rank[order] = np.arange(k)
-    return rank[labels], error
+    return _numbered(labels, texels.key), error
 
 
 def anchored(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,

@@ -223,3 +223,20 @@ def test_an_area_light_is_no_longer_than_its_cluster():
     clearance, edge, sides, shift = refine.area_placement(light, p[strip], n[strip], a[strip])
     np.testing.assert_allclose(np.sort(sides[0])[::-1], [3.0, 0.5], rtol=1e-9)
     np.testing.assert_allclose(light.positions_m[0] + shift[0], [1.5, 0.25, 0.0], atol=1e-9)
+
+
+def test_a_runs_splits_give_the_labels_of_smaller_budgets():
+    # The pipeline clusters again at a smaller budget to make room for return lights; the
+    # first run's splits give that clustering without its estimates, label for label.
+    from indirect_spotlights.bake.clustering import drain
+    p, n, f, a, t = _room()
+    history = []
+    drain(refine.adaptive_label_steps(p, n, f, a, t, 90, model="AREA", history=history), None)
+    (splits,) = history
+    for budget in (6, 7, 20, 33, 64, 89, 90):
+        fresh, _ = drain(refine.adaptive_label_steps(p, n, f, a, t, budget, model="AREA"), None)
+        replayed = splits.labels_within(budget)
+        assert replayed is not None
+        np.testing.assert_array_equal(replayed, fresh, err_msg=f"budget {budget}")
+    # Below six lights a run starts from one cluster, not from the six normal axes.
+    assert splits.labels_within(5) is None
