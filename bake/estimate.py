@@ -62,7 +62,11 @@ def _reference_rows(positions_m, normals, texel_size_m: float, reference: str):
 
 SAMPLES_PER_CLUSTER = 64
 REFERENCE_SAMPLES = 16384
-_CHUNK_ELEMENTS = 1_000_000  # rows x receivers per kernel call: bounds the work arrays
+_CHUNK_ELEMENTS = 65_536
+"""Rows x receivers per kernel call. The kernel is bound by memory traffic: its work arrays
+(0.5 MB each at this size) stay in the CPU's caches, and 20,000 rows x 1,024 receivers take
+0.53 s against 0.92 s with chunks of 1,000,000 (benchmarks/adaptive_speed.py times whole
+bakes; the values are the same to the bit)."""
 
 
 def position_hash(positions_m: np.ndarray) -> np.ndarray:
