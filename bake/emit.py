@@ -97,17 +97,29 @@ def is_protected(ob: bpy.types.Object) -> bool:
 
 def _protected(lights: list[bpy.types.Object]) -> list[bpy.types.Object]:
     """Of the generated lights, the ones a re-bake keeps: protected ones (is_protected) and
-    the partners of protected or deleted ones. A light and its return light are one
-    cluster's light and share its texels: unpaired, a re-bake after the return light was
-    dimmed baked the cluster again beside it (the return share twice), and a deleted return
-    light came back."""
+    the partners of protected or deleted ones (_kept_by_partner)."""
     alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
-    chosen = {ob.indirect_spotlight.bake_id for ob in lights if is_protected(ob)}
-    for ob in lights:
-        partner = ob.indirect_spotlight.partner_id
-        if partner and (partner not in alive or partner in chosen):
-            chosen.add(ob.indirect_spotlight.bake_id)
-    return [ob for ob in lights if ob.indirect_spotlight.bake_id in chosen]
+    return [ob for ob in lights if is_protected(ob) or _kept_by_partner(ob, alive)]
+
+
+def _kept_by_partner(ob: bpy.types.Object, alive: dict) -> bool:
+    """Whether ob's partner (bake IDs of the scene's generated lights in `alive`) was deleted
+    or is protected. A light and its return light are one cluster's light and share its
+    texels: unpaired, a re-bake after the return light was dimmed baked the cluster again
+    beside it (the return share twice), and a deleted return light came back."""
+    partner = ob.indirect_spotlight.partner_id
+    if not partner:
+        return False
+    other = alive.get(partner)
+    return other is None or is_protected(other)
+
+
+def kept_by_partner(ob: bpy.types.Object, scene: bpy.types.Scene) -> bool:
+    """Whether re-bakes keep this generated light for its partner's sake (_kept_by_partner)."""
+    if not ob.indirect_spotlight.partner_id:
+        return False
+    return _kept_by_partner(ob, {light.indirect_spotlight.bake_id: light
+                                 for light in generated_lights(scene)})
 
 
 def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:

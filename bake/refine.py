@@ -404,23 +404,6 @@ ELONGATED = 0.1
 their mean: then its principal axis is a candidate turn as well."""
 
 
-def _quarter_turned_box(low: np.ndarray, high: np.ndarray, quarter: np.ndarray
-                        ) -> tuple[np.ndarray, np.ndarray]:
-    """The box low, high (k, 2), m along (edge, other), along axes turned back by quarter (k,)
-    quarter turns each."""
-    low, high = low.copy(), high.copy()
-    for _ in range(3):
-        turn = quarter > 0
-        # Turned back a quarter, the edge is the old other axis reversed, the other the old
-        # edge.
-        new_low = np.column_stack([-high[:, 1], low[:, 0]])
-        new_high = np.column_stack([-low[:, 1], high[:, 0]])
-        low = np.where(turn[:, None], new_low, low)
-        high = np.where(turn[:, None], new_high, high)
-        quarter = np.where(turn, quarter - 1, quarter)
-    return low, high
-
-
 def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
                    area_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(clearance (k,) m, edge direction (k, 3) unit, sides (k, 2) m, shift (k, 3) m) of a
@@ -492,7 +475,13 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
     cuu, cvv, cuv = mean(pu * pu) - mu * mu, mean(pv * pv) - mv * mv, mean(pu * pv) - mu * mv
     half_gap = np.sqrt(((cuu - cvv) / 2.0) ** 2 + cuv ** 2)
     elongated = half_gap > ELONGATED * (cuu + cvv) / 2.0
-    best_angle = np.where(elongated, 0.5 * np.arctan2(2.0 * cuv, cuu - cvv), 0.0)
+    # A rectangle turned by a quarter is the same one: every turn is taken in [0, pi/2), the
+    # fixed ones already are. (A turn within rounding of a quarter counts as that quarter, so
+    # that the order of the texels does not swap an axis-aligned rectangle's sides.)
+    principal = 0.5 * np.arctan2(2.0 * cuv, cuu - cvv)
+    principal = np.maximum(
+        principal - np.floor(principal / (np.pi / 2.0) + 1e-9) * (np.pi / 2.0), 0.0)
+    best_angle = np.where(elongated, principal, 0.0)
     low, high = box(best_angle)
     for turn_index in range(ORIENTATIONS):
         candidate = np.full(k, turn_index * (np.pi / 2.0) / ORIENTATIONS)
@@ -502,14 +491,6 @@ def area_placement(lights: AggregateLights, positions_m: np.ndarray, normals: np
         best_angle = np.where(smaller, candidate, best_angle)
         low = np.where(smaller[:, None], candidate_low, low)
         high = np.where(smaller[:, None], candidate_high, high)
-    # A rectangle turned by a quarter is the same one: one turn in [0, pi/2) for each, its
-    # box's sides swapped and mirrored to match.
-    # (A turn within rounding of a quarter counts as that quarter, so that the order of the
-    # texels does not swap an axis-aligned rectangle's sides.)
-    quarters = np.floor(best_angle / (np.pi / 2.0) + 1e-9)
-    best_angle = np.maximum(best_angle - quarters * (np.pi / 2.0), 0.0)
-    quarter = quarters.astype(np.int64) % 4
-    low, high = _quarter_turned_box(low, high, quarter)
     cos, sin = np.cos(best_angle), np.sin(best_angle)
     edge = cos[:, None] * u + sin[:, None] * v
     other = np.cross(axis, edge)

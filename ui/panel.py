@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 
 from ..bake.cost import next_resolution_step
-from ..bake.emit import generated_lights, is_edited, protected_lights
+from ..bake.emit import generated_lights, is_edited, kept_by_partner, protected_lights
 from ..properties.presets import TYPICAL
 
 EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)
@@ -152,7 +152,7 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         layout.prop(tag, "keep")
         if is_edited(ob):
             layout.label(text="Edited by hand: re-bakes keep it", icon="GREASEPENCIL")
-        elif tag.partner_id and ob in protected_lights(context.scene) and not tag.keep:
+        elif not tag.keep and kept_by_partner(ob, context.scene):
             layout.label(text="Its partner was kept, edited or deleted: re-bakes keep it",
                          icon="LINKED")
         column = layout.column()
