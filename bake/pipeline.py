@@ -11,8 +11,8 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from . import (bounce, bounce_capture, capture, clustering, emit, estimate, landing,
-               light_models, ownership, refine, returning, scene_decisions)
+from . import (bounce, bounce_capture, capture, clustering, covered, emit, estimate,
+               landing, light_models, ownership, refine, returning, scene_decisions)
 from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
@@ -336,6 +336,11 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                     lights, local_m, rsm.normals, rsm.surface_area_m2)
                 # Each rectangle centred within its texels' extent, in its plane.
                 lights = refine.moved(lights, shift_m, local_m)
+                if "cover" not in settings.fixed and lights.count:
+                    sides_m, shift_m, cut = _uncovered(scene, depsgraph, rsm, lights,
+                                                       clearance_m, edges, sides_m)
+                    lights = refine.moved(lights, shift_m, local_m)
+                    found.append(cut.as_dict())
                 placement = (clearance_m, edges, sides_m)
             return lights, limits, local_m, light_reach_m, found, placement
 
@@ -455,6 +460,24 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     if settings.mode == "adaptive":
         report.decisions.append(refine.budget_decision(report).as_dict())
     return report
+
+
+def _uncovered(scene, depsgraph, rsm, lights, clearance_m, edges, sides_m):
+    """(sides (k, 2) m, shift (k, 3) m, Decision): the area lights cut to the part of their
+    rectangle that geometry does not cover (covered.py; one ray per cell towards the sun)."""
+    centres_m = light_models.emitted_m("AREA", lights.positions_m, lights.directions,
+                                       lights.area_m2, rsm.texel_size_m, clearance_m)
+    points_m = covered.cell_points_m(centres_m + rsm.origin_m, lights.directions, edges,
+                                     sides_m)
+    towards_sun = np.broadcast_to(-np.asarray(rsm.sun_direction, dtype=np.float64),
+                                  points_m.shape)
+    hit, _, _ = landing.cast_rays(scene, depsgraph, points_m, towards_sun,
+                                  covered.REACH_TEXELS * rsm.texel_size_m)
+    cells = hit.reshape(lights.count, covered.CELLS, covered.CELLS)
+    cut_sides_m, shift_m = covered.uncovered(cells, sides_m, lights.directions, edges)
+    cut = np.any(cut_sides_m != sides_m, axis=1)
+    return cut_sides_m, shift_m, covered.decision(cells, cut, lights.flux_w.sum(axis=1),
+                                                  rsm.sun_name)
 
 
 def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, limits,

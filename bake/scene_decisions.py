@@ -17,11 +17,12 @@ from .decisions import Decision
 from .matching import MatchLimits
 from .rsm import ReflectiveShadowMap
 
-FIXED_EFFECTS = ("colour", "reach", "texels", "return")
+FIXED_EFFECTS = ("colour", "reach", "texels", "return", "cover")
 """Effects a bake can be told to do the thesis's fixed way instead of deciding them:
 colour (the fixed colour limit: no grey skip, no texture smoothing), reach (every light
 reaches the level's diagonal, none merged), texels (every lit texel is clustered), return
-(no return lights, returning.py; only the adaptive mode makes them)."""
+(no return lights, returning.py; only the adaptive mode makes them), cover (area lights keep
+their whole rectangle where geometry covers part of it, covered.py)."""
 
 
 def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,

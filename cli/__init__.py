@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="leave out sun-lit surfaces that can light nothing inside the level")
     bake.add_argument("--fixed", default="",
                       help="comma-separated effects done the thesis's fixed way instead of "
-                           "decided per scene: colour, reach, texels, return")
+                           "decided per scene: colour, reach, texels, return, cover")
     bake.add_argument("--rebake-all", action="store_true",
                       help="discard hand edits to generated lights and bring back deleted ones")
     bake.add_argument("--quiet", action="store_true", help="print errors only")
