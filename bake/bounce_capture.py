@@ -28,7 +28,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from . import bounce, capture, clustering, exr, ownership
-from .landing import cast_rays
+from .landing import cast_rays, ray_offset_m
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -118,7 +118,8 @@ def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: Ag
     facing = np.where(np.einsum("ij,ij->i", normals[hit], directions[hit])[:, None] > 0.0,
                       -normals[hit], normals[hit])
     second = bounce.reflected_rays(facing, seed + 1)
-    again, *_ = cast_rays(scene, depsgraph, locations[hit] + facing * EPSILON_M, second,
+    landed_m = locations[hit]
+    again, *_ = cast_rays(scene, depsgraph, landed_m + facing * ray_offset_m(landed_m), second,
                           distance_m)
     return float(hit.mean()), float(again.mean())
 

@@ -148,8 +148,8 @@ def decision(covered: np.ndarray, cut: np.ndarray, flux_w: np.ndarray,
     count = int(np.count_nonzero(cut))
     figures = {"cut_lights": count, "covered_share": share, "cells": CELLS,
                "reach_texels": REACH_TEXELS}
-    why = (f"{share:.1%} of the area lights' surface (flux-weighted) lies under geometry the "
-           f"sun of '{sun_name}' lights, ray casts")
+    why = (f"{share:.1%} of the area lights' cells (flux-weighted) lie where geometry within "
+           f"a texel hides sun '{sun_name}', ray casts")
     decided = (f"{count} of {len(cut)} area lights cut to the part the sun reaches" if count
                else "no area light cut")
     return Decision("covered area", decided, why, figures)

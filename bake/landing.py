@@ -18,18 +18,34 @@ from mathutils import Vector
 from . import estimate, returning
 
 EPSILON_M = 1e-4
-"""Rays start this far along their direction and the texel's normal (float32 positions)."""
+"""Rays start at least this far along their direction and the texel's normal (ray_offset_m)."""
+FLOAT32_STEPS = 4
+"""...and at least this many float32 steps of their coordinates (ray_offset_m)."""
 MAX_RAYS = 16384
 """At most this many rays per set of receivers (about 0.1-0.4 s of ray casts)."""
+
+
+def ray_offset_m(points_m: np.ndarray) -> float:
+    """How far (m) rays from these world-space points (r, 3) m start off them: EPSILON_M, or
+    FLOAT32_STEPS float32 steps at their largest coordinate where that is more. Blender casts
+    rays in float32: 20 km from the origin a step is 2 mm, and a ray started 0.1 mm off its
+    surface could start behind it and hit that surface (an adaptive bake there estimated
+    35 % error against 6 % at the origin, and split its clusters after that)."""
+    points_m = np.asarray(points_m, dtype=np.float64)
+    if points_m.size == 0:
+        return EPSILON_M
+    largest = np.float32(min(float(np.abs(points_m).max()), 3e38))
+    return max(EPSILON_M, FLOAT32_STEPS * float(np.spacing(largest)))
 
 
 def cast_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, origins: np.ndarray,
               directions: np.ndarray, distance_m: float):
     """(hit (r,) bool, locations (r, 3) m, normals (r, 3)) of rays (r, 3) cast in the scene
-    (world space), each starting EPSILON_M along its direction."""
+    (world space), each starting ray_offset_m along its direction."""
     hit = np.zeros(len(origins), dtype=bool)
     locations, normals = np.zeros((len(origins), 3)), np.zeros((len(origins), 3))
-    for row, (origin, direction) in enumerate(zip(origins + directions * EPSILON_M, directions)):
+    starts = origins + directions * ray_offset_m(origins)
+    for row, (origin, direction) in enumerate(zip(starts, directions)):
         found, location, normal, *_ = scene.ray_cast(
             depsgraph, Vector(origin.tolist()), Vector(direction.tolist()), distance=distance_m)
         if found:
@@ -46,7 +62,7 @@ def _towards_origin(hit_normals: np.ndarray, directions: np.ndarray) -> np.ndarr
 def visibility_test(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
                     origin_m: np.ndarray):
     """A test (from_m (r, 3), to_m (r, 3)) -> (r,) bool, points relative to origin_m: True
-    where no geometry stands between the two points (ray casts, EPSILON_M short at each
+    where no geometry stands between the two points (ray casts, ray_offset_m short at each
     end). estimate.Landing.visible."""
     origin_m = np.asarray(origin_m, dtype=np.float64)
 
@@ -55,11 +71,12 @@ def visibility_test(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
         offset = np.asarray(to_m, dtype=np.float64) + origin_m - start
         length = np.linalg.norm(offset, axis=1)
         clear = np.ones(len(start), dtype=bool)
-        for row in np.flatnonzero(length > 2.0 * EPSILON_M):
+        short_m = ray_offset_m(np.concatenate([start, start + offset]))
+        for row in np.flatnonzero(length > 2.0 * short_m):
             direction = offset[row] / length[row]
             found, *_ = scene.ray_cast(
-                depsgraph, Vector((start[row] + direction * EPSILON_M).tolist()),
-                Vector(direction.tolist()), distance=float(length[row] - 2.0 * EPSILON_M))
+                depsgraph, Vector((start[row] + direction * short_m).tolist()),
+                Vector(direction.tolist()), distance=float(length[row] - 2.0 * short_m))
             clear[row] = not found
         return clear
 
@@ -88,7 +105,7 @@ def landing_receivers(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
     while landed < count and cast < MAX_RAYS:
         rays = min(rays, MAX_RAYS - cast)
         origins, directions, sources = estimate.landing_rays(
-            positions_m, normals, scalar_flux_w, key, rays, seed + cast, lift_m=EPSILON_M)
+            positions_m, normals, scalar_flux_w, key, rays, seed + cast, lift_m=ray_offset_m(positions_m))
         if len(origins) == 0:
             break
         hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions,
@@ -121,7 +138,7 @@ def return_rays(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph,
     key = estimate.position_hash(positions_m - origin_m)
     origins, directions, sources = estimate.landing_rays(
         positions_m, normals, np.asarray(flux_w, dtype=np.float64).sum(axis=1), key, count,
-        seed, lift_m=EPSILON_M)
+        seed, lift_m=ray_offset_m(positions_m))
     hit, locations, hit_normals = cast_rays(scene, depsgraph, origins, directions, distance_m)
     facing = _towards_origin(hit_normals, directions)
     return returning.ReturnRays(sources, hit, np.where(hit[:, None], locations - origin_m, 0.0),

@@ -95,6 +95,27 @@ def test_a_level_20_km_away_bakes_the_lights_of_the_level_at_the_origin_shifted(
                                atol=1e-9)
 
 
+def test_an_adaptive_bake_20_km_away_estimates_and_splits_as_at_the_origin(addon):
+    """Blender casts the adaptive mode's rays (landing receivers, return rays, covered cells)
+    in float32, 2 mm steps at 20 km: they start far enough off their surfaces not to hit
+    them (landing.ray_offset_m). With a 0.1 mm start the far level estimated 35 % error
+    against 6 % at the origin and split into 228 lights against 202. Rounding of the rays
+    still moves a few splits: measured 196 lights, 6.7 %."""
+    figures = []
+    for shift in ((0.0, 0.0, 0.0), (20000.0, -20000.0, 256.0)):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        scene = bpy.context.scene
+        builders.small_level(scene, shift)
+        bpy.context.view_layer.update()
+        report = bake(bpy.context, BakeSettings(resolution=128, mode="adaptive",
+                                                light_model="AREA"))
+        _assert_sound(report, scene, 256)
+        figures.append((report.lights, report.estimated_error))
+    (near_lights, near_error), (far_lights, far_error) = figures
+    assert abs(far_lights - near_lights) <= 0.05 * near_lights
+    assert far_error == pytest.approx(near_error, abs=0.02)
+
+
 def _scaled_cornell(scale):
     scene = cornell_box.build()
     for ob in scene.objects:
