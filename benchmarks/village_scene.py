@@ -17,15 +17,6 @@ OVERHANG_M = 0.4
 """Each roof reaches this far past its house's walls."""
 
 
-def _mesh(scene, name, verts, faces, material) -> bpy.types.Object:
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts, [], faces)
-    mesh.materials.append(material)
-    ob = bpy.data.objects.new(name, mesh)
-    scene.collection.objects.link(ob)
-    return ob
-
-
 def _tiled_gable(scene, name, x0, y0, width_m, depth_m, eave_m, pitch_deg, material,
                  period_m=0.3, ridge_m=0.08) -> bpy.types.Object:
     """Two slopes rising across x to a ridge along y, corrugated along y (ridges running down
@@ -45,7 +36,7 @@ def _tiled_gable(scene, name, x0, y0, width_m, depth_m, eave_m, pitch_deg, mater
         for index in range(strips):
             a = base + 2 * index
             faces.append((a, a + 2, a + 3, a + 1) if side < 0 else (a, a + 1, a + 3, a + 2))
-    return _mesh(scene, name, verts, faces, material)
+    return scenes.mesh_object(scene, name, verts, faces, material)
 
 
 def _vault(scene, name, x_m, y0, radius_m, length_m, material, segments=24):
@@ -56,7 +47,7 @@ def _vault(scene, name, x_m, y0, radius_m, length_m, material, segments=24):
         x, z = x_m + radius_m * math.cos(angle), radius_m * math.sin(angle)
         verts += [(x, y0, z), (x, y0 + length_m, z)]
     faces = [(2 * i, 2 * i + 1, 2 * i + 3, 2 * i + 2) for i in range(segments)]
-    return _mesh(scene, name, verts, faces, material)
+    return scenes.mesh_object(scene, name, verts, faces, material)
 
 
 def _stairs(scene, name, x0, y0, width_m, steps, rise_m, run_m, material):
@@ -67,7 +58,7 @@ def _stairs(scene, name, x0, y0, width_m, steps, rise_m, run_m, material):
         verts += [(x0, y, z0), (x0 + width_m, y, z0), (x0 + width_m, y, z1), (x0, y, z1),
                   (x0, y + run_m, z1), (x0 + width_m, y + run_m, z1)]
         faces += [(b, b + 1, b + 2, b + 3), (b + 3, b + 2, b + 5, b + 4)]
-    return _mesh(scene, name, verts, faces, material)
+    return scenes.mesh_object(scene, name, verts, faces, material)
 
 
 def build_village() -> bpy.types.Scene:
@@ -75,8 +66,9 @@ def build_village() -> bpy.types.Scene:
     a 3 m vault, a 3.6 m terrace of 12 steps; a sun from the south-west, 55 degree camera."""
     scene = scenes._reset((4, 3))
     grey = scenes.diffuse_material("Village grey", (0.6, 0.6, 0.6))
-    _mesh(scene, "Ground", [(-30, -30, 0), (30, -30, 0), (30, 30, 0), (-30, 30, 0)],
-          [(0, 1, 2, 3)], grey)
+    scenes.mesh_object(scene, "Ground",
+                       [(-30, -30, 0), (30, -30, 0), (30, 30, 0), (-30, 30, 0)],
+                       [(0, 1, 2, 3)], grey)
     house = 0
     for x0 in (-20.0, -5.0, 10.0):
         for y0 in (-20.0, -4.0, 12.0):

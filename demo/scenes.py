@@ -30,18 +30,23 @@ def diffuse_material(name: str, rgb) -> bpy.types.Material:
     return material
 
 
-def box(scene, name: str, low, high, material) -> bpy.types.Object:
-    """An axis-aligned box from corner `low` to corner `high` (metres), outward normals."""
-    (x0, y0, z0), (x1, y1, z1) = low, high
-    verts = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
-             (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
-    faces = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+def mesh_object(scene, name: str, verts, faces, material) -> bpy.types.Object:
+    """A mesh object of these vertices (metres) and faces with one material, in the scene."""
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(verts, [], faces)
     mesh.materials.append(material)
     ob = bpy.data.objects.new(name, mesh)
     scene.collection.objects.link(ob)
     return ob
+
+
+def box(scene, name: str, low, high, material) -> bpy.types.Object:
+    """An axis-aligned box from corner `low` to corner `high` (metres), outward normals."""
+    (x0, y0, z0), (x1, y1, z1) = low, high
+    verts = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
+             (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
+    faces = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+    return mesh_object(scene, name, verts, faces, material)
 
 
 def _reset(resolution=(1, 1)) -> bpy.types.Scene:
