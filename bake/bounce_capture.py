@@ -28,7 +28,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from . import bounce, capture, clustering, exr, ownership
-from .landing import cast_rays, ray_offset_m
+from .landing import cast_rays, first_hit, ray_offset_m
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -147,8 +147,8 @@ def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float,
     nearest = int(np.argmin(np.sum((emitting - centre) ** 2, axis=1)))
     start, direction = emitting[nearest], lights.directions[nearest]
     step = 4.0 * offset_m
-    hit, location, *_ = scene.ray_cast(depsgraph, Vector(start.tolist()),
-                                       Vector(direction.tolist()), distance=step)
+    hit, location, _ = first_hit(scene, depsgraph, Vector(start.tolist()),
+                                 Vector(direction.tolist()), step)
     if hit:
         step = 0.5 * float((np.array(location) - start) @ direction)
     return start + direction * max(step, 0.0)

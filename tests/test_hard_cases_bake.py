@@ -420,3 +420,72 @@ def _panel_labels():
     panel.layout = layout
     VIEW3D_PT_indirect_spotlights.draw(panel, bpy.context)
     return layout.labels
+
+
+# --- geometry that does not render ----------------------------------------------------------------
+
+
+def _helper_level(with_helper):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    builders.plane(scene, "Floor", size=8.0, rgb=(0.7, 0.7, 0.7))
+    wall = builders.plane(scene, "Wall", size=4.0, location=(0.0, 4.0, 2.0), rgb=(0.7, 0.7, 0.7))
+    wall.rotation_euler = (math.radians(90.0), 0.0, 0.0)
+    builders.sun(scene, direction=(0.3, 0.2, -1.0))
+    if with_helper:
+        # A collision mesh the artist keeps in the viewport, hidden for render.
+        helper = builders.plane(scene, "Collision", size=3.0, location=(1.0, 1.0, 0.05))
+        helper.hide_render = True
+    bpy.context.view_layer.update()
+    report = bake(bpy.context, BakeSettings(resolution=64, mode="adaptive", light_model="AREA"))
+    (cut,) = [d for d in report.decisions if d["effect"] == "covered area"]
+    return report, cut["figures"], _assert_sound(report, scene, 82)
+
+
+def test_a_helper_hidden_for_render_does_not_catch_the_bounce_light(addon):
+    """The ray casts see the viewport; a surface that does not render must not stop them.
+    Before, the helper took the estimated error from 6 % to 57 % and cut 12 lights' covered
+    cells instead of 6."""
+    plain_report, plain_cut, plain = _helper_level(False)
+    helper_report, helper_cut, helped = _helper_level(True)
+    assert helper_report.lights == plain_report.lights
+    assert helper_report.estimated_error == pytest.approx(plain_report.estimated_error,
+                                                          abs=1e-9)
+    assert helper_cut == plain_cut
+    for a, b in zip(plain, helped):
+        np.testing.assert_allclose(a["location"], b["location"], atol=1e-6)
+
+
+def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_scene):
+    """An instanced collection's objects live in an excluded collection and still render;
+    an object or a collection hidden for render does not."""
+    from indirect_spotlights.bake import landing
+
+    asset = bpy.data.collections.new("Asset")
+    empty_scene.collection.children.link(asset)
+    plane = builders.plane(empty_scene, "Asset plane", size=2.0)
+    empty_scene.collection.objects.unlink(plane)
+    asset.objects.link(plane)
+    bpy.context.view_layer.layer_collection.children["Asset"].exclude = True
+    instance = bpy.data.objects.new("Asset instance", None)
+    instance.instance_type = "COLLECTION"
+    instance.instance_collection = asset
+    instance.location = (10.0, 0.0, 0.0)
+    empty_scene.collection.objects.link(instance)
+    hidden = builders.plane(empty_scene, "Hidden", size=2.0, location=(20.0, 0.0, 0.0))
+    hidden.hide_render = True
+    blockers = bpy.data.collections.new("Blockers")
+    blockers.hide_render = True
+    empty_scene.collection.children.link(blockers)
+    blocker = builders.plane(empty_scene, "Blocker", size=2.0, location=(30.0, 0.0, 0.0))
+    empty_scene.collection.objects.unlink(blocker)
+    blockers.objects.link(blocker)
+    builders.plane(empty_scene, "Floor", size=50.0, location=(15.0, 0.0, -1.0))
+    bpy.context.view_layer.update()
+    origins = np.array([[10.0, 0.0, 5.0], [20.0, 0.0, 5.0], [30.0, 0.0, 5.0]])
+    down = np.tile([0.0, 0.0, -1.0], (3, 1))
+    hit, locations, _ = landing.cast_rays(empty_scene, bpy.context.evaluated_depsgraph_get(),
+                                          origins, down, 20.0)
+    assert hit.all()
+    np.testing.assert_allclose(locations[:, 2], [0.0, -1.0, -1.0], atol=1e-5)
+
