@@ -24,7 +24,7 @@ run per cell, same truths; error / energy; adaptive area lights at 2 % unless na
   | outdoor | 6.9 % / 0.985 | 6.8 % / 0.997 |
   | interior | 6.5 % / 0.985 | 6.5 % / 0.990 |
   | Cornell box | 4.4 % / 0.979 | 4.4 % / 0.979 |
-  | village (held out: tiled gable roofs, a vault, a terrace) | 18.1 % / 0.974 | 17.5 % / 0.964 |
+  | village (benchmarks/village_scene.py) | 18.1 % / 0.974 | 17.5 % / 0.964 |
   | monastery, RSM 256 | 33.7 % / 0.800 | 32.4 % / 0.864 |
   | village, RSM 256 | 16.1 % / 1.031 | 14.7 % / 1.024 |
   | monastery, one area light per texel | 27.3 % / 0.789 | 27.3 % / 0.959 |

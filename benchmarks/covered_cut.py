@@ -6,7 +6,7 @@ hot and dark blocks (metrics.py), the rectangles' covered share, the lights cut,
 cluster stage's seconds (fastest of --repeat bakes each) with their ratio.
 
 Scenes: the suite's (benchmarks/accuracy_sweep.py: cornell, interior, outdoor, samurai) and
-the village (benchmarks/village_scene.py), which took no part in choosing the cut's figures.
+the village (benchmarks/village_scene.py), built after the cut's test was chosen.
 
 Run: .venv/bin/python benchmarks/covered_cut.py [--scenes samurai,village] [--modes adaptive,texel]
      [--resolution 128] [--repeat 2]

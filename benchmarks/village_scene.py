@@ -1,8 +1,8 @@
 """A 60 m village for benchmarks: houses with corrugated gable roofs (0.3 m ridges), a barrel
 vault and a stepped terrace on a ground plane, grey diffuse, under an oblique sun.
 
-Built for benchmarks/covered_cut.py as a check that no suite scene took part in: its roofs'
-ridges are finer than an RSM texel (0.47 m at RSM 128), as the monastery's tiles are.
+Built for benchmarks/covered_cut.py as a scene outside the suite: its roofs' ridges are
+finer than an RSM texel (0.47 m at RSM 128), as the monastery's tiles are.
 """
 
 from __future__ import annotations
