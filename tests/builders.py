@@ -81,6 +81,10 @@ def small_level(scene, shift=(0.0, 0.0, 0.0)) -> None:
     sun(scene, direction=(0.45, 0.3, -0.84))
 
 
+ROOF_SUN_DIRECTION = (0.3, 0.2, -1.0)
+"""The sun of the conftest `roof` fixture (over ribbed_roof)."""
+
+
 def ribbed_roof(scene, size=8.0, period=0.25, height=0.12, rgb=(0.8, 0.8, 0.8)):
     """A square corrugated roof of edge `size` m in the XY plane: ridges along Y, `period` m
     apart and `height` m high (faces about 44 degrees steep at the defaults), facing up."""
@@ -107,3 +111,14 @@ def camera(scene, location=(0.0, 0.0, 9.0)) -> bpy.types.Object:
     scene.collection.objects.link(ob)
     scene.camera = ob
     return ob
+
+
+def cycles_error(bake_settings, image_px: int = 48, samples: int = 64):
+    """The Cycles comparison (metrics.Comparison) of a bake of the context's scene with these
+    settings against its one-bounce truth: a small evaluation, no EEVEE, no per-texel run."""
+    from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
+
+    return evaluate(bpy.context, EvaluateSettings(
+        bake=bake_settings, image_px=image_px, truth_samples=samples, light_samples=samples,
+        eevee=False, texel_resolution=0, light_noise=False)).baked.cycles.error
+

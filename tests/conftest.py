@@ -57,3 +57,19 @@ def pytest_unconfigure(config):
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_exit_status[0])
+
+
+@pytest.fixture
+def roof(empty_scene):
+    """An 8 m corrugated roof (0.25 m ridges 0.12 m high, about one RSM texel at 32²) under
+    a sun from builders.ROOF_SUN_DIRECTION, a camera above."""
+    import bpy
+
+    import builders
+
+    builders.ribbed_roof(empty_scene)
+    builders.sun(empty_scene, direction=builders.ROOF_SUN_DIRECTION)
+    builders.camera(empty_scene)
+    bpy.context.view_layer.update()
+    return empty_scene
+

@@ -12,7 +12,6 @@ import pytest
 
 import builders
 from indirect_spotlights.bake import emit
-from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
 from indirect_spotlights.bake.pipeline import BakeSettings, bake
 
 
@@ -59,10 +58,7 @@ def test_no_area_light_hangs_through_the_corner(corner):
 
 
 def _measured(mode, model):
-    return evaluate(bpy.context, EvaluateSettings(
-        bake=BakeSettings(resolution=32, mode=mode, light_model=model),
-        image_px=48, truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
-        light_noise=False)).baked.cycles.error
+    return builders.cycles_error(BakeSettings(resolution=32, mode=mode, light_model=model))
 
 
 def test_the_corner_keeps_its_light_against_cycles_without_hot_spots(corner):

@@ -10,27 +10,14 @@ import pytest
 
 import builders
 from indirect_spotlights.bake import covered, emit
-from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
 from indirect_spotlights.bake.pipeline import BakeSettings, bake
-
-SUN_DIRECTION = (0.3, 0.2, -1.0)
-
-
-@pytest.fixture
-def roof(empty_scene):
-    """An 8 m corrugated roof (0.25 m ridges, 0.12 m high) under a sun, a camera above."""
-    builders.ribbed_roof(empty_scene)
-    builders.sun(empty_scene, direction=SUN_DIRECTION)
-    builders.camera(empty_scene)
-    bpy.context.view_layer.update()
-    return empty_scene
 
 
 def _covered_share(scene):
     """Power-weighted share of the generated area lights' cells (CELLS x CELLS each, read
     from the Blender lights themselves) from which the sun is hidden within a texel."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    towards_sun = -Vector(SUN_DIRECTION).normalized()
+    towards_sun = -Vector(builders.ROOF_SUN_DIRECTION).normalized()
     texel_m = 8.0 / 16
     fractions = (np.arange(covered.CELLS) + 0.5) / covered.CELLS - 0.5
     covered_w = total_w = 0.0
@@ -68,10 +55,8 @@ def test_cut_rectangles_bring_the_roofs_light_closer_to_cycles(roof):
     # Measured (48 px, 64 samples, 16 lights): cut 43 % error and 0.59 of the energy, whole
     # 65 % and 0.35 (the truth's own noise 4 %).
     def measured(fixed):
-        return evaluate(bpy.context, EvaluateSettings(
-            bake=BakeSettings(resolution=16, light_model="AREA", fixed=fixed),
-            image_px=48, truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
-            light_noise=False)).baked.cycles.error
+        return builders.cycles_error(BakeSettings(resolution=16, light_model="AREA",
+                                                  fixed=fixed))
 
     cut, whole = measured(()), measured(("cover",))
     assert cut.energy_ratio > 1.3 * whole.energy_ratio

@@ -11,18 +11,7 @@ import pytest
 
 import builders
 from indirect_spotlights.bake import emit
-from indirect_spotlights.bake.evaluate import EvaluateSettings, evaluate
 from indirect_spotlights.bake.pipeline import BakeSettings, bake
-
-
-@pytest.fixture
-def roof(empty_scene):
-    """An 8 m corrugated roof (0.25 m ridges, about one RSM texel at 32²) under a sun."""
-    builders.ribbed_roof(empty_scene)
-    builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
-    builders.camera(empty_scene)
-    bpy.context.view_layer.update()
-    return empty_scene
 
 
 def _decision(report):
@@ -76,10 +65,8 @@ def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof):
     # it cannot do. Measured (48 px, 64 samples, 18 lights): with return lights 61 % error
     # and 0.39 of the energy, without 84 % and 0.16 (the truth's own noise 4 %).
     def measured(fixed):
-        return evaluate(bpy.context, EvaluateSettings(
-            bake=BakeSettings(resolution=32, mode="adaptive", light_model="AREA", fixed=fixed),
-            image_px=48, truth_samples=64, light_samples=64, eevee=False, texel_resolution=0,
-            light_noise=False)).baked.cycles.error
+        return builders.cycles_error(BakeSettings(resolution=32, mode="adaptive",
+                                                  light_model="AREA", fixed=fixed))
 
     with_return, without = measured(()), measured(("return",))
     assert with_return.energy_ratio > 1.8 * without.energy_ratio
