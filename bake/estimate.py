@@ -198,12 +198,10 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
                         direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
                         model: str, area_m2: np.ndarray, texel_size_m: float,
                         reference: str = LAMBERTIAN,
-                        visibility: np.ndarray | None = None,
-                        clearance_m: np.ndarray | None = None) -> np.ndarray:
+                        visibility: np.ndarray | None = None) -> np.ndarray:
     """Difference vectors (k, m) W/m²: cluster light minus its texels (each one light of
     model `reference`) at the receivers. visibility : (k,) share of each cluster's light
-    that gets out (cluster_visibility), None for all of it. clearance_m : (k,) m an area
-    light rises off its surface besides the model's offset (refine.area_placement), or None.
+    that gets out (cluster_visibility), None for all of it.
 
     members : texel indices grouped by cluster, each group in ascending key order;
     starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
@@ -219,7 +217,7 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     cluster_flux = np.bincount(group, weights=flux_w[members], minlength=k)
     sample_flux = np.bincount(s_group, weights=flux_w[s_members], minlength=k)
     scale = cluster_flux / np.where(sample_flux > 0, sample_flux, 1.0)
-    offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m, clearance_m)
+    offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
     is_area = model == "AREA"
     # A spot's size is its radius; an area light's near field is softened by the radius of
     # a disk of its area.

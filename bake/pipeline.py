@@ -389,7 +389,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         decisions.append(scene_decisions.shadow_decision(shadows, settings.shadows,
                                                          rsm.sun_name).as_dict())
         # The self-estimate waits until the lights are out (estimates below).
-        estimates.append((len(sun_figures), lights, local_m, rsm, placement[0]))
+        estimates.append((len(sun_figures), lights, local_m, rsm))
         seconds["cluster"] += time.perf_counter() - tick
         clearance_m, edges, sides = placement
         batches.append(emit.LightBatch(
@@ -436,7 +436,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     # cancelled once they are), so "capture to lights" does not wait for it.
     tick = time.perf_counter()
     estimated_weighted = 0.0
-    for figure, lights, local_m, rsm, clearance_m in estimates:
+    for figure, lights, local_m, rsm in estimates:
         if not rsm.texel_count:
             sun_figures[figure]["estimated_error"] = 0.0
             continue
@@ -446,7 +446,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             reach_m)
         estimated = refine.estimated_error(
             lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            settings.light_model, held_out, clearance_m)
+            settings.light_model, held_out)
         sun_figures[figure]["estimated_error"] = estimated
         estimated_weighted += estimated * float(rsm.total_flux_w.sum())
     seconds["estimate"] = time.perf_counter() - tick

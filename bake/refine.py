@@ -8,8 +8,7 @@ A split cuts a cluster in two across the principal axis of its texels' (position
 spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
 texel nearest the cluster's mean, so it lies on a lit surface (never inside geometry, as a
 mean can) and the light model's offset takes it off that surface; an area light then moves
-in its plane to keep within its texels and rises clear of them (area_placement), and the
-splits judge it there.
+in its plane to keep within its texels (area_placement).
 
 Everything is computed from the texels as a set: groups are ordered by a hash of each
 texel's position (estimate.position_hash), ties broken by it, and the final labels numbered
@@ -110,50 +109,23 @@ class _Texels:
     def differences(self, members, starts, model: str) -> np.ndarray:
         anchor, normal = self.anchors(members, starts)
         area = np.add.reduceat(self.area_m2[members], starts)
-        light_m, clearance_m = self.positions_m[anchor], None
-        if model == "AREA":
-            light_m, clearance_m = self.placed(members, starts, light_m, normal, area)
-        return self.cluster_differences(members, starts, light_m, normal, area, model,
-                                        clearance_m)
-
-    def placed(self, members, starts, light_m, direction, area_m2):
-        """(centre (k, 3) m, clearance (k,) m) of the groups' area lights as the bake
-        places them (area_placement, anchored at light_m (k, 3)): the split steering judges
-        a light where it will be emitted, raised by its clearance. It had judged each on its
-        anchor texel, blind to the clearance that lifts a rough cluster's light metres off
-        its surface (monastery, RSM 128: 2-5 m over tiered roofs, whose light then escaped).
-        Measured (adaptive area lights at 2 %, RSM 128, 96 px, 128 samples, same truths;
-        error / energy, before -> after): Cornell box 4.4 % / 0.979 -> 4.1 % / 0.979,
-        interior 6.5 % / 0.990 -> 6.0 % / 0.997, outdoor 6.8 % / 0.997 -> 6.4 % / 0.992,
-        monastery 37.3 % / 0.717 -> 37.0 % / 0.739 (hot blocks 4.0 % -> 6.9 %); monastery
-        at RSM 256 32.4 % / 0.864 -> 32.3 % / 0.834 (hot 8.6 % -> 7.5 %); the village
-        (benchmarks/village_scene.py) 17.5 % / 0.964 -> 16.8 % / 0.962."""
-        counts = np.diff(np.append(starts, len(members)))
-        k = len(starts)
-        lights = AggregateLights(
-            positions_m=light_m, directions=direction, flux_w=np.zeros((k, 3)),
-            texel_count=counts, area_m2=area_m2, labels=np.repeat(np.arange(k), counts),
-            radius_m=np.zeros(k))
-        clearance_m, _, _, shift_m = area_placement(
-            lights, self.positions_m[members], self.normals[members], self.area_m2[members])
-        return light_m + shift_m, clearance_m
+        return self.cluster_differences(members, starts, self.positions_m[anchor], normal,
+                                        area, model)
 
     def cluster_differences(self, members, starts, light_m, direction, area_m2,
-                            model: str, clearance_m: np.ndarray | None = None) -> np.ndarray:
-        """estimate.cluster_differences of lights at light_m (k, 3), raised off their
-        surface by the model's offset (and clearance_m (k,) m, None for none), each dimmed
-        by the share of its texels' landing receivers that it cannot see."""
+                            model: str) -> np.ndarray:
+        """estimate.cluster_differences of lights on their surface at light_m (k, 3), each
+        dimmed by the share of its texels' landing receivers that it cannot see."""
         visibility = None
         if self.landing is not None:
-            offset_m, _ = light_models.geometry(model, area_m2, self.texel_size_m,
-                                                clearance_m)
+            offset_m, _ = light_models.geometry(model, area_m2, self.texel_size_m)
             visibility = estimate.cluster_visibility(
                 self.landing, members, starts, light_m + direction * offset_m[:, None],
                 len(self.positions_m))
         return estimate.cluster_differences(
             members, starts, light_m, direction, self.positions_m, self.normals,
             self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area_m2,
-            self.texel_size_m, self.reference_model, visibility, clearance_m)
+            self.texel_size_m, self.reference_model, visibility)
 
 
 def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
@@ -366,15 +338,13 @@ def adaptive_lights(positions_m, normals, flux_w, area_m2, texel_size_m: float, 
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
-                    texel_size_m: float, model: str = "SPOT", landing=None,
-                    clearance_m: np.ndarray | None = None) -> float:
+                    texel_size_m: float, model: str = "SPOT", landing=None) -> float:
     """Estimated error (fraction) of emitted lights against one Lambertian light per texel,
     at the held-out receivers (not those that steered the adaptive splits): landing receivers of
     seed estimate.HELD_OUT_SEED if given, else texels.
 
     lights : the bake's lights over these texels (labels index them), positions where the
-    light model's offset starts; clearance_m : (k,) m the area lights rise besides it
-    (area_placement), None for none. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
+    light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
     subset of them is compared with its share of the reference.
     """
     if lights.count == 0:
@@ -391,8 +361,7 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         share = float(lights.flux_w[ids].sum() / max(lights.flux_w.sum(), 1e-300))
     members, starts, found = texels.groups(labels, ids)
     diffs = texels.cluster_differences(members, starts, lights.positions_m[found],
-                                       lights.directions[found], lights.area_m2[found], model,
-                                       None if clearance_m is None else clearance_m[found])
+                                       lights.directions[found], lights.area_m2[found], model)
     return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)
 
 

@@ -179,27 +179,6 @@ def test_area_lights_take_their_clusters_shape_and_rise_clear_of_a_tilt():
     assert np.linalg.norm(edge[0]) == pytest.approx(1.0)
 
 
-
-def test_the_splits_judge_an_area_light_where_the_bake_emits_it():
-    """The steering's difference vectors of an area light are those of the light as the bake
-    places it (anchored, shifted within its texels, raised by its clearance), not of one on
-    its anchor texel: a floor-and-wall cluster rises well off the floor."""
-    p, n, f, a, t = _room()
-    labels = (p[:, 0] > 1.5).astype(np.int64)  # two floor-and-wall clusters
-    texels = refine._Texels(p, n, f, a, t, reference="AREA")
-    members, starts, _ = texels.groups(labels)
-    steering = texels.differences(members, starts, "AREA")
-    lights = refine.anchored(aggregate(labels, p, n, f, a), p, n, t)
-    clearance, _, _, shift = refine.area_placement(lights, p, n, a)
-    assert (clearance > 0.1).all()
-    emitted = texels.cluster_differences(members, starts, lights.positions_m + shift,
-                                         lights.directions, lights.area_m2, "AREA", clearance)
-    np.testing.assert_allclose(steering, emitted, rtol=1e-9, atol=1e-12)
-    on_anchor = texels.cluster_differences(members, starts, lights.positions_m,
-                                           lights.directions, lights.area_m2, "AREA")
-    assert np.abs(steering - on_anchor).sum() > 0.1 * np.abs(on_anchor).sum()
-
-
 def _patch(side_m, texel_m, turn_deg):
     """A square patch of floor texels, side_m a side, turned turn_deg about z: (p, n, f, a)."""
     g = np.arange(0.0, side_m, texel_m) + texel_m / 2 - side_m / 2
