@@ -7,7 +7,7 @@ axis, in proportion to power). Each ray escapes, lands on a surface's front (the
 normal faces) or lands on a back face (under a roof, inside a wall: light the camera of a
 level rarely sees). Prints the three shares of the flux for both, and the ratio of the
 front-landed shares: what the render's energy ratio follows, without the camera's choice
-of surfaces. Spot lights are not sampled (a bake with spots prints none).
+of surfaces. Only area lights are sampled: the bakes use the area model.
 
 Run: .venv/bin/python benchmarks/landing_accounting.py [--scenes samurai,outdoor]
      [--modes adaptive,texel] [--budgets 0,250] [--resolution 128] [--rays 60000]
@@ -103,6 +103,9 @@ def main() -> None:
                                                         light_model="AREA",
                                                         light_budget=budget))
                 objects = [ob for ob in emit.generated_lights(scene) if ob.data.type == "AREA"]
+                if not objects:
+                    print(f"{name} | {mode} | {report.lights} | no area lights", flush=True)
+                    continue
                 depsgraph = bpy.context.evaluated_depsgraph_get()
                 lights = _classified(scene, depsgraph, *light_rays(objects, args.rays), reach_m)
                 label = f"{mode} {budget}" if budget else mode
