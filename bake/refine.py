@@ -3,12 +3,13 @@
 Pure NumPy, no bpy. Start from one cluster per dominant normal axis (six at most) and, round
 by round, split the clusters whose estimated error against one light per texel of the same
 model (estimate.py; judged where the bounce light lands when the bake gives landing
-receivers) is largest, until the budget is spent or the estimated error reaches a target.
-A split cuts a cluster in two across the principal axis of its texels' (position, normal)
-spread, weighted by flux, through their weighted mean. Each light sits on its cluster's
-texel nearest the cluster's mean, so it lies on a lit surface (never inside geometry, as a
-mean can) and the light model's offset takes it off that surface; an area light then moves
-in its plane to keep within its texels (area_placement).
+receivers; for area lights weighted up by the share of the cluster's flux its rectangle
+leaves out, OUTSIDE_WEIGHT) is largest, until the budget is spent or the estimated error
+reaches a target. A split cuts a cluster in two across the principal axis of its texels'
+(position, normal) spread, weighted by flux, through their weighted mean. Each light sits
+on its cluster's texel nearest the cluster's mean, so it lies on a lit surface (never inside
+geometry, as a mean can) and the light model's offset takes it off that surface; an area
+light then moves in its plane to keep within its texels (area_placement).
 
 Everything is computed from the texels as a set: groups are ordered by a hash of each
 texel's position (estimate.position_hash), ties broken by it, and the final labels numbered
@@ -35,6 +36,21 @@ rounds, so the budget goes where the error still is."""
 
 DEFAULT_BUDGET_SHARE = 0.02
 """Without a light budget, the adaptive mode spends 2% of the texel count (issue #4's goal)."""
+
+OUTSIDE_WEIGHT = 1.0
+"""An area light's split priority is its estimated error times 1 + this x the share of its
+cluster's flux outside its rectangle (_Texels.outside_share). The estimate takes each light
+as a point with a radius, blind to whether its rectangle covers its texels; a cluster that
+wraps round a building or runs along a curved wall is no rectangle, and its texels beyond the
+rectangle's edge light what is next to them (walls beside sunlit ground) from the wrong
+place: 43 % of the monastery's texels at 2 %. Measured over five steering seeds (11-51;
+adaptive area lights at 2 %, RSM 128, 96 px, 128 samples, same truths; mean error / energy /
+hot blocks, 0 -> 1): monastery 38.6 % / 0.715 / 6.2 % -> 37.1 % / 0.726 / 5.1 % (error lower
+or equal at every seed, hot blocks lower at every seed); Cornell box 4.4 % / 0.985 -> 4.5 % /
+0.986, interior 6.9 % / 0.991 -> 6.8 % / 0.992, outdoor 7.5 % / 0.994 -> 7.4 % / 0.993;
+checked after the choice on the village (benchmarks/village_scene.py) 17.7 % / 0.968 / 9.5 %
+-> 17.0 % / 0.961 / 8.3 % and the monastery at RSM 256 32.1 % / 0.845 / 7.8 % -> 32.4 % /
+0.836 / 6.9 %. A weight of 3: monastery 38.1 % / 0.733 / 5.8 %."""
 
 _ESTIMATE_MAX_CLUSTERS = 20000
 _DIFFERENCE_ELEMENTS = 20_000_000
@@ -111,6 +127,28 @@ class _Texels:
         area = np.add.reduceat(self.area_m2[members], starts)
         return self.cluster_differences(members, starts, self.positions_m[anchor], normal,
                                         area, model)
+
+    def outside_share(self, members: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        """(k,) per group, the share of its texels' flux whose texel centres lie outside the
+        rectangle its area light gets (anchored as the bake anchors it, then area_placement)."""
+        anchor, normal = self.anchors(members, starts)
+        counts = np.diff(np.append(starts, len(members)))
+        k = len(starts)
+        group = np.repeat(np.arange(k), counts)
+        area = np.add.reduceat(self.area_m2[members], starts)
+        lights = AggregateLights(
+            positions_m=self.positions_m[anchor], directions=normal, flux_w=np.zeros((k, 3)),
+            texel_count=counts, area_m2=area, labels=group, radius_m=np.zeros(k))
+        _, edge, sides, shift = area_placement(lights, self.positions_m[members],
+                                               self.normals[members], self.area_m2[members])
+        offset = self.positions_m[members] - (self.positions_m[anchor] + shift)[group]
+        along = np.abs(np.einsum("ij,ij->i", offset, edge[group]))
+        across = np.abs(np.einsum("ij,ij->i", offset, np.cross(normal, edge)[group]))
+        outside = (along > sides[group, 0] / 2.0) | (across > sides[group, 1] / 2.0)
+        flux = self.scalar_flux_w[members]
+        total = np.bincount(group, weights=flux, minlength=k)
+        return (np.bincount(group, weights=flux * outside, minlength=k)
+                / np.where(total > 0.0, total, 1.0))
 
     def cluster_differences(self, members, starts, light_m, direction, area_m2,
                             model: str) -> np.ndarray:
@@ -263,6 +301,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
         members, starts, found = texels.groups(labels, ids)
         diffs[found] = texels.differences(members, starts, model)
         priority[found] = np.abs(diffs[found]).sum(axis=1)
+        if model == "AREA":
+            priority[found] *= 1.0 + OUTSIDE_WEIGHT * texels.outside_share(members, starts)
         first_key[found] = texels.key[members[starts]]
         splittable[found] = np.diff(np.append(starts, len(members))) > 1
 

@@ -212,6 +212,51 @@ def test_an_area_light_lines_up_with_its_patch_and_stays_within_it():
     assert moved.radius_m[0] == pytest.approx(np.linalg.norm(p - moved.positions_m[0], axis=1).max())
 
 
+
+def _l_floor_and_wall(texel_m=0.1):
+    """A 4 x 4 m floor less a 3 x 3 m corner (an L of two 1 m arms) lit white, and a 4 x 1.5 m
+    wall along its edge y = -2: (p, n, f, a, t, floor mask)."""
+    p, n, f, a = _patch(4.0, texel_m, 0.0)
+    keep = (p[:, 0] < -1.0) | (p[:, 1] < -1.0)
+    g = np.arange(-2.0, 2.0, texel_m) + texel_m / 2
+    x, z = np.meshgrid(g, np.arange(0.0, 1.5, texel_m) + texel_m / 2)
+    wall = np.c_[x.ravel(), np.full(x.size, -2.0), z.ravel()]
+    positions = np.vstack([p[keep], wall])
+    normals = np.vstack([n[keep], np.tile([0.0, 1.0, 0.0], (len(wall), 1))])
+    floor = np.arange(len(positions)) < keep.sum()
+    return (positions, normals, np.full((len(positions), 3), 0.01),
+            np.full(len(positions), texel_m ** 2), texel_m, floor)
+
+
+def test_a_rectangle_leaves_out_part_of_an_l_shaped_cluster_and_that_steers_the_splits():
+    p, n, f, a, t, floor = _l_floor_and_wall()
+    texels = refine._Texels(p, n, f, a, t, reference="AREA")
+    # Any 7 m² rectangle within the L's 4 x 4 m extent covers at most 4.75 m² of it (a
+    # 4 x 1.75 m one along an arm), so at least 32% of its flux is left out.
+    members, starts, _ = texels.groups((~floor).astype(np.int64))
+    share = texels.outside_share(members, starts)
+    assert 0.32 - 0.02 <= share[0] <= 0.5
+    assert share[1] == pytest.approx(0.0)  # the wall is a rectangle
+    # A square patch is its own rectangle; turned 30 degrees, the nearest fixed turn (33.75)
+    # leaves out a few corner texels.
+    for turn_deg, most in ((0.0, 0.0), (30.0, 0.06)):
+        square, sn, sf, sa = _patch(2.0, 0.1, turn_deg)
+        whole = refine._Texels(square, sn, sf, sa, 0.1, reference="AREA")
+        members, starts, _ = whole.groups(np.zeros(len(square), dtype=np.int64))
+        assert 0.0 <= whole.outside_share(members, starts)[0] <= most + 1e-12
+    # Each round ranks the clusters by estimated error times 1 + OUTSIDE_WEIGHT x that share.
+    from indirect_spotlights.bake.clustering import drain
+    history = []
+    labels, _ = drain(refine.adaptive_label_steps(p, n, f, a, t, 12, model="AREA",
+                                                  history=history), None)
+    (splits,) = history
+    ranked, _ = splits.rounds[0]
+    members, starts, found = texels.groups(splits.initial)
+    priority = (np.abs(texels.differences(members, starts, "AREA")).sum(axis=1)
+                * (1.0 + refine.OUTSIDE_WEIGHT * texels.outside_share(members, starts)))
+    assert list(ranked) == list(found[np.argsort(-priority, kind="stable")][:len(ranked)])
+
+
 def test_an_area_light_is_no_longer_than_its_cluster():
     # A 3 x 0.5 m strip: the spread of a grid of texel centres asks for a rectangle 0.25% too
     # long; kept within the strip, it is the strip, area kept.
