@@ -122,16 +122,20 @@ class _Texels:
         nearest = np.lexsort((self.key[members], rounded, group))[starts]
         return members[nearest], normal
 
-    def differences(self, members, starts, model: str) -> np.ndarray:
-        anchor, normal = self.anchors(members, starts)
+    def differences(self, members, starts, model: str, anchors=None) -> np.ndarray:
+        """Difference vectors (k, m) of the groups' lights on their anchors; anchors: the
+        groups' anchors(members, starts), if already found."""
+        anchor, normal = anchors or self.anchors(members, starts)
         area = np.add.reduceat(self.area_m2[members], starts)
         return self.cluster_differences(members, starts, self.positions_m[anchor], normal,
                                         area, model)
 
-    def outside_share(self, members: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    def outside_share(self, members: np.ndarray, starts: np.ndarray,
+                      anchors=None) -> np.ndarray:
         """(k,) per group, the share of its texels' flux whose texel centres lie outside the
-        rectangle its area light gets (anchored as the bake anchors it, then area_placement)."""
-        anchor, normal = self.anchors(members, starts)
+        rectangle its area light gets (anchored as the bake anchors it, then area_placement);
+        anchors as in differences."""
+        anchor, normal = anchors or self.anchors(members, starts)
         counts = np.diff(np.append(starts, len(members)))
         k = len(starts)
         group = np.repeat(np.arange(k), counts)
@@ -299,10 +303,12 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
 
     def evaluate(ids):
         members, starts, found = texels.groups(labels, ids)
-        diffs[found] = texels.differences(members, starts, model)
+        anchors = texels.anchors(members, starts)
+        diffs[found] = texels.differences(members, starts, model, anchors)
         priority[found] = np.abs(diffs[found]).sum(axis=1)
         if model == "AREA":
-            priority[found] *= 1.0 + OUTSIDE_WEIGHT * texels.outside_share(members, starts)
+            priority[found] *= 1.0 + OUTSIDE_WEIGHT * texels.outside_share(members, starts,
+                                                                             anchors)
         first_key[found] = texels.key[members[starts]]
         splittable[found] = np.diff(np.append(starts, len(members))) > 1
 

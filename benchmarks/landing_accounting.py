@@ -1,7 +1,7 @@
 """Where a bake's light goes, against where its texels' light goes (no rendering).
 
 For each scene and bake, rays leave the sun's RSM texels as their reflected light does (one
-Lambertian emitter per texel, cosine-weighted, in proportion to flux) and leave the baked
+Lambertian emitter per texel, cosine-weighted, in proportion to flux; estimate.landing_rays) and leave the baked
 area lights as Blender emits them (uniform over each rectangle, cosine-weighted about its
 axis, in proportion to power). Each ray escapes, lands on a surface's front (the side its
 normal faces) or lands on a back face (under a roof, inside a wall: light the camera of a
@@ -26,7 +26,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from accuracy_sweep import build  # noqa: E402
 
 import indirect_spotlights  # noqa: E402
-from indirect_spotlights.bake import bounce, capture, emit, landing, light_models  # noqa: E402
+from indirect_spotlights.bake import (bounce, capture, emit, estimate, landing,  # noqa: E402
+                                      light_models)
 from indirect_spotlights.bake.pipeline import BakeSettings, bake  # noqa: E402
 
 SEED = 1
@@ -40,13 +41,13 @@ def _classified(scene, depsgraph, origins_m, directions, reach_m):
 
 
 def texel_rays(rsm, rays: int):
-    """(origins (r, 3) m world, directions (r, 3)): the texels' reflected light."""
-    flux_w = rsm.flux_w.sum(axis=1)
-    rng = np.random.default_rng(SEED)
-    picked = rng.choice(len(flux_w), rays, p=flux_w / flux_w.sum())
-    normals = rsm.normals[picked]
-    lift_m = light_models.AREA_OFFSET_TEXELS * rsm.texel_size_m
-    return rsm.positions_m[picked] + normals * lift_m, bounce.reflected_rays(normals, SEED)
+    """(origins (r, 3) m world, directions (r, 3)): the texels' reflected light, as the bake's
+    landing receivers cast it (estimate.landing_rays)."""
+    origins, directions, _ = estimate.landing_rays(
+        rsm.positions_m, rsm.normals, rsm.flux_w.sum(axis=1),
+        estimate.position_hash(rsm.positions_m - rsm.origin_m), rays, SEED,
+        lift_m=light_models.AREA_OFFSET_TEXELS * rsm.texel_size_m)
+    return origins, directions
 
 
 def light_rays(objects, rays: int):
