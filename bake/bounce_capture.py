@@ -28,7 +28,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from . import bounce, capture, clustering, exr, ownership
-from .landing import cast_rays, first_hit, ray_offset_m
+from .surfaces import RenderedSurfaces, ray_offset_m
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -95,9 +95,8 @@ class FurtherBounces:
         return sum((item.texels.flux_w.sum(axis=0) for item in self.bounces), np.zeros(3))
 
 
-def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: AggregateLights,
-              offset_m: float, distance_m: float, count: int = RAYS,
-              seed: int = 0) -> tuple[float, float]:
+def enclosure(surfaces: RenderedSurfaces, lights: AggregateLights, offset_m: float,
+              distance_m: float, count: int = RAYS, seed: int = 0) -> tuple[float, float]:
     """(hit_fraction, receiver_enclosure) of the lights' light, by ray casts (world space).
 
     hit_fraction : the fraction of the lights' emitted flux that hits geometry within
@@ -112,19 +111,18 @@ def enclosure(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph, lights: Ag
                                               count, seed)
     if len(origins) == 0:
         return 0.0, 0.0
-    hit, locations, normals = cast_rays(scene, depsgraph, origins, directions, distance_m)
+    hit, locations, normals = surfaces.cast(origins, directions, distance_m)
     if not hit.any():
         return 0.0, 0.0
     facing = np.where(np.einsum("ij,ij->i", normals[hit], directions[hit])[:, None] > 0.0,
                       -normals[hit], normals[hit])
     second = bounce.reflected_rays(facing, seed + 1)
     landed_m = locations[hit]
-    again, *_ = cast_rays(scene, depsgraph, landed_m + facing * ray_offset_m(landed_m), second,
-                          distance_m)
+    again, *_ = surfaces.cast(landed_m + facing * ray_offset_m(landed_m), second, distance_m)
     return float(hit.mean()), float(again.mean())
 
 
-def landing_fractions(scene, depsgraph, lights: AggregateLights, offset_m: float,
+def landing_fractions(surfaces: RenderedSurfaces, lights: AggregateLights, offset_m: float,
                       distance_m: float, seed: int = 0) -> np.ndarray:
     """Per light (k,), the fraction of its emitted flux that hits geometry (ray casts)."""
     if lights.count == 0:
@@ -132,11 +130,11 @@ def landing_fractions(scene, depsgraph, lights: AggregateLights, offset_m: float
     per_light = int(np.clip(4096 // lights.count, *RAYS_PER_LIGHT))
     origins, directions, owner = bounce.rays_per_light(
         lights.positions_m + lights.directions * offset_m, lights.directions, per_light, seed)
-    hit, *_ = cast_rays(scene, depsgraph, origins, directions, distance_m)
+    hit, *_ = surfaces.cast(origins, directions, distance_m)
     return np.bincount(owner, weights=hit, minlength=lights.count) / per_light
 
 
-def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float,
+def _camera_position(surfaces: RenderedSurfaces, lights: AggregateLights, offset_m: float,
                      weight: np.ndarray) -> np.ndarray:
     """Where a group's panoramic camera stands: at the emitting point of the group's light
     nearest to its centre weighted by `weight` (k,), the flux that lands (the centre itself can fall inside geometry, e.g.
@@ -147,8 +145,7 @@ def _camera_position(scene, depsgraph, lights: AggregateLights, offset_m: float,
     nearest = int(np.argmin(np.sum((emitting - centre) ** 2, axis=1)))
     start, direction = emitting[nearest], lights.directions[nearest]
     step = 4.0 * offset_m
-    hit, location, _ = first_hit(scene, depsgraph, Vector(start.tolist()),
-                                 Vector(direction.tolist()), step)
+    hit, location, _ = surfaces.first_hit(start, direction, step)
     if hit:
         step = 0.5 * float((np.array(location) - start) @ direction)
     return start + direction * max(step, 0.0)
@@ -247,7 +244,7 @@ def render_group_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
 
 
 def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
-                    depsgraph: bpy.types.Depsgraph, corners: np.ndarray, sun_name: str,
+                    surfaces: RenderedSurfaces, corners: np.ndarray, sun_name: str,
                     first_lights: AggregateLights, first_albedo: float, offset_m: float,
                     limits: MatchLimits, resolution: int, mode: str, max_bounces: int,
                     threshold: float, shadows: str, previous: dict | None = None,
@@ -257,6 +254,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     first_lights : the sun's bounce-1 lights, world space, at flux as baked (intensity 1).
     first_albedo : flux-weighted albedo of the sun-lit texels (bounce.flux_weighted_albedo).
     resolution : the RSM's; each panoramic render is resolution x resolution / 2 pixels.
+    surfaces : what the ray casts hit (surfaces.RenderedSurfaces).
     previous : {bounce: ownership sources (positions, normals, radii, owned)} of this sun's
     lights of earlier bakes, whose kept or deleted lights own their texels.
     name_the_sun : say in each decision's reason which sun it is about (several suns bake).
@@ -276,7 +274,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             result.decisions.append(bounce.bounce_decision(
                 number, fraction, threshold, figures, stopped + named).as_dict())
             continue
-        hits, enclosed = (enclosure(scene, depsgraph, lights, offset_m, 2.0 * level_m)
+        hits, enclosed = (enclosure(surfaces, lights, offset_m, 2.0 * level_m)
                           if lights.count else (0.0, 0.0))
         # Each bounce puts (albedo x enclosure) of the previous one's light on the receivers.
         # The chain uses the estimates, not the captured flux: a camera's misses would
@@ -295,7 +293,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
         parts, views = [], []
         directory = tempfile.mkdtemp(prefix="indirect_spotlights_bounce_")
         try:
-            landing = landing_fractions(scene, depsgraph, lights, offset_m, 2.0 * level_m,
+            landing = landing_fractions(surfaces, lights, offset_m, 2.0 * level_m,
                                         seed=number)
             landed_w = lights.flux_w.sum(axis=1) * landing
             rendered = np.flatnonzero(landed_w > 0.0)  # the others light nothing
@@ -308,7 +306,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             while queue:
                 member = queue.pop(0)
                 subset = _subset(lights, member)
-                camera_m = _camera_position(scene, depsgraph, subset, offset_m, landed_w[member])
+                camera_m = _camera_position(surfaces, subset, offset_m, landed_w[member])
                 texels = render_group_view(scene, view_layer, subset, offset_m, camera_m,
                                            size, origin, directory)
                 expected = float(landed_w[member].sum())

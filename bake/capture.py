@@ -141,21 +141,29 @@ def _sun_rotation(name: str, matrix_world) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
+def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+                       types: set[str] = _SURFACE_TYPES):
+    """(evaluated object, matrix_world (4, 4)) of every object and instance of these types
+    that renders in the view layer (an instance renders if what instances it does). The
+    objects are the depsgraph's: valid until the next step of the iteration."""
+    renderable = {ob.name_full for ob in renderable_objects(view_layer)}
+    for instance in depsgraph.object_instances:
+        ob = instance.object
+        source = instance.parent if instance.is_instance else ob
+        if ob.type not in types or source is None:
+            continue
+        if source.original.name_full not in renderable:
+            continue
+        yield ob, np.array(instance.matrix_world, dtype=np.float64)
+
+
 def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
                          depsgraph: bpy.types.Depsgraph) -> np.ndarray:
     """World-space bounding-box corners (m, 3) of every surface that renders, as evaluated
     (modifiers, geometry nodes) and including instances."""
-    renderable = {ob.name_full for ob in renderable_objects(view_layer)}
     corners = []
-    for instance in depsgraph.object_instances:
-        ob = instance.object
-        source = instance.parent if instance.is_instance else ob
-        if ob.type not in _SURFACE_TYPES or source is None:
-            continue
-        if source.original.name_full not in renderable:
-            continue
+    for ob, matrix in rendered_instances(view_layer, depsgraph):
         box = np.array([tuple(corner) for corner in ob.bound_box], dtype=np.float64)
-        matrix = np.array(instance.matrix_world, dtype=np.float64)
         corners.append(box @ matrix[:3, :3].T + matrix[:3, 3])
     if not corners:
         return np.empty((0, 3))

@@ -17,6 +17,8 @@ from .decisions import Decision
 from .errors import BakeError
 from .matching import MatchLimits, limits_for_level
 from .rsm import ReflectiveShadowMap, texture_smoothed_flux
+from .sun_camera import render_origin
+from .surfaces import RenderedSurfaces
 
 TEXTURE_SMOOTHING_FRACTION = 0.25
 TEXTURE_COLOR_RANGE = 5.0
@@ -255,6 +257,10 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
+    tick = time.perf_counter()
+    # What every ray cast of the bake hits: the surfaces that render, without the lights.
+    surfaces = RenderedSurfaces(view_layer, depsgraph, render_origin(corners))
+    seconds["capture"] += time.perf_counter() - tick
     if settings.max_bounces > 1:
         seconds["bounces"] = 0.0
     decisions: list[dict] = []
@@ -296,7 +302,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             settings, light_budget=max(1, settings.light_budget - len(protected))
             if settings.light_budget else 0)
         steering = landing.landing_receivers(
-            scene, depsgraph, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+            surfaces, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
             estimate.RECEIVERS, estimate.LANDING_SEED, reach_m) \
             if settings.mode == "adaptive" and rsm.texel_count else None
         budget = (budgeted.light_budget or refine.default_budget(rsm.texel_count)
@@ -337,8 +343,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                 # Each rectangle centred within its texels' extent, in its plane.
                 lights = refine.moved(lights, shift_m, local_m)
                 if "cover" not in settings.fixed and lights.count:
-                    sides_m, shift_m, cut = _uncovered(scene, depsgraph, rsm, lights,
-                                                       clearance_m, edges, sides_m)
+                    sides_m, shift_m, cut = _uncovered(surfaces, rsm, lights, clearance_m,
+                                                       edges, sides_m)
                     lights = refine.moved(lights, shift_m, local_m)
                     found.append(cut.as_dict())
                 placement = (clearance_m, edges, sides_m)
@@ -348,9 +354,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             yield from clustered(budgeted.light_budget)
         returned = None
         if settings.mode == "adaptive" and "return" not in settings.fixed and lights.count:
-            rays = landing.return_rays(scene, depsgraph, rsm.positions_m, rsm.normals,
-                                       rsm.flux_w, rsm.origin_m, returning.RAYS,
-                                       returning.SEED, reach_m)
+            rays = landing.return_rays(surfaces, rsm.positions_m, rsm.normals, rsm.flux_w,
+                                       rsm.origin_m, returning.RAYS, returning.SEED, reach_m)
 
             def shares_of(lights, clearance_m):
                 return returning.returned_shares(
@@ -409,7 +414,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         if settings.max_bounces > 1:
             yield "bounce", base + 0.9 * share
             tick = time.perf_counter()
-            further = yield from _further_bounces(scene, view_layer, depsgraph, corners, sun,
+            further = yield from _further_bounces(scene, view_layer, surfaces, corners, sun,
                                                   rsm, lights, limits, settings,
                                                   keep_edits, base, share,
                                                   len(lit_suns) > 1)
@@ -431,6 +436,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     yield "emit", 0.9
     tick = time.perf_counter()
     created = emit.emit(scene, batches, keep_edits=keep_edits)
+    view_layer.update()  # the new lights' matrix_world, for whoever reads them next
     seconds["emit"] = time.perf_counter() - tick
     # Reported, not baked: the lights are out before the estimate (and a bake is never
     # cancelled once they are), so "capture to lights" does not wait for it.
@@ -441,9 +447,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             sun_figures[figure]["estimated_error"] = 0.0
             continue
         held_out = landing.landing_receivers(
-            scene, context.evaluated_depsgraph_get(), rsm.positions_m, rsm.normals,
-            rsm.flux_w, rsm.origin_m, estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED,
-            reach_m)
+            surfaces, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+            estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, reach_m)
         estimated = refine.estimated_error(
             lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
             settings.light_model, held_out)
@@ -462,7 +467,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     return report
 
 
-def _uncovered(scene, depsgraph, rsm, lights, clearance_m, edges, sides_m):
+def _uncovered(surfaces, rsm, lights, clearance_m, edges, sides_m):
     """(sides (k, 2) m, shift (k, 3) m, Decision): the area lights cut to the part of their
     rectangle that geometry does not cover (covered.py; one ray per cell towards the sun)."""
     centres_m = light_models.emitted_m("AREA", lights.positions_m, lights.directions,
@@ -471,8 +476,7 @@ def _uncovered(scene, depsgraph, rsm, lights, clearance_m, edges, sides_m):
                                      sides_m)
     towards_sun = np.broadcast_to(-np.asarray(rsm.sun_direction, dtype=np.float64),
                                   points_m.shape)
-    hit, _, _ = landing.cast_rays(scene, depsgraph, points_m, towards_sun,
-                                  covered.REACH_TEXELS * rsm.texel_size_m)
+    hit, _, _ = surfaces.cast(points_m, towards_sun, covered.REACH_TEXELS * rsm.texel_size_m)
     cells = hit.reshape(lights.count, covered.CELLS, covered.CELLS)
     cut_sides_m, shift_m = covered.uncovered(cells, sides_m, lights.directions, edges)
     cut = np.any(cut_sides_m != sides_m, axis=1)
@@ -480,7 +484,7 @@ def _uncovered(scene, depsgraph, rsm, lights, clearance_m, edges, sides_m):
                                                   rsm.sun_name)
 
 
-def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, limits,
+def _further_bounces(scene, view_layer, surfaces, corners, sun, rsm, lights, limits,
                      settings, keep_edits, base, share, several_suns):
     """Generator of one sun's bounces 2..max_bounces (bake/bounce_capture.py): yields
     (stage, fraction of the whole bake), returns bounce_capture.FurtherBounces."""
@@ -493,7 +497,7 @@ def _further_bounces(scene, view_layer, depsgraph, corners, sun, rsm, lights, li
             if found is not None:
                 previous[number] = found
     steps = bounce_capture.further_bounces(
-        scene, view_layer, depsgraph, corners, sun.name, lights.shifted(rsm.origin_m),
+        scene, view_layer, surfaces, corners, sun.name, lights.shifted(rsm.origin_m),
         bounce.flux_weighted_albedo(rsm.flux_w, albedo), rsm.texel_size_m, limits,
         settings.resolution, settings.mode, settings.max_bounces, settings.bounce_threshold,
         settings.shadows, previous, name_the_sun=several_suns)

@@ -26,16 +26,17 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from accuracy_sweep import build  # noqa: E402
 
 import indirect_spotlights  # noqa: E402
-from indirect_spotlights.bake import (bounce, capture, emit, estimate, landing,  # noqa: E402
-                                      light_models)
+from indirect_spotlights.bake import (bounce, capture, emit, estimate,  # noqa: E402
+                                      light_models, surfaces)
 from indirect_spotlights.bake.pipeline import BakeSettings, bake  # noqa: E402
 
 SEED = 1
 
 
-def _classified(scene, depsgraph, origins_m, directions, reach_m):
-    """(escaped, front, back) shares of the rays (r, 3) world space."""
-    hit, _, normals = landing.cast_rays(scene, depsgraph, origins_m, directions, reach_m)
+def _classified(level, origins_m, directions, reach_m):
+    """(escaped, front, back) shares of the rays (r, 3) world space, cast against `level`
+    (surfaces.RenderedSurfaces)."""
+    hit, _, normals = level.cast(origins_m, directions, reach_m)
     front = hit & (np.einsum("ij,ij->i", normals, directions) < 0.0)
     return np.array([1.0 - hit.mean(), front.mean(), (hit & ~front).mean()])
 
@@ -93,12 +94,13 @@ def main() -> None:
                 corners = capture.lit_geometry_corners(layer, depsgraph)
                 reach_m = float(np.linalg.norm(np.ptp(corners, axis=0)))
                 suns = capture.find_suns(layer, depsgraph)
+                level = surfaces.RenderedSurfaces(layer, depsgraph,
+                                                  capture.render_origin(corners))
                 texels = np.zeros(3)
                 for sun in suns:
                     rsm = capture.capture(scene, layer, corners, sun, args.resolution)
                     share = float(rsm.flux_w.sum())
-                    texels += _classified(scene, depsgraph, *texel_rays(rsm, args.rays),
-                                          reach_m) * share
+                    texels += _classified(level, *texel_rays(rsm, args.rays), reach_m) * share
                 texels /= max(texels.sum(), 1e-300)
                 report = bake(bpy.context, BakeSettings(resolution=args.resolution, mode=mode,
                                                         light_model="AREA",
@@ -107,8 +109,7 @@ def main() -> None:
                 if not objects:
                     print(f"{name} | {mode} | {report.lights} | no area lights", flush=True)
                     continue
-                depsgraph = bpy.context.evaluated_depsgraph_get()
-                lights = _classified(scene, depsgraph, *light_rays(objects, args.rays), reach_m)
+                lights = _classified(level, *light_rays(objects, args.rays), reach_m)
                 label = f"{mode} {budget}" if budget else mode
                 print(f"{name} | {label} | {report.lights} | "
                       + " / ".join(f"{v:.3f}" for v in texels) + " | "

@@ -191,15 +191,16 @@ def _closed_box(scene, albedo=0.5):
 
 def test_a_light_in_a_closed_box_is_fully_enclosed_and_its_watt_all_arrives(empty_scene,
                                                                             tmp_path):
-    from indirect_spotlights.bake import bounce_capture
+    from indirect_spotlights.bake import bounce_capture, surfaces
     from indirect_spotlights.bake.clustering import AggregateLights
 
     _closed_box(empty_scene)
     light = AggregateLights(np.array([[0.3, 0.2, -1.99]]), np.array([[0.0, 0.0, 1.0]]),
                             np.array([[1.0, 1.0, 1.0]]), np.array([1]), np.array([1.0]),
                             np.zeros(1, dtype=np.int64), np.array([0.0]))
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    assert bounce_capture.enclosure(empty_scene, depsgraph, light, 0.0, 20.0) == (1.0, 1.0)
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer,
+                                      bpy.context.evaluated_depsgraph_get(), np.zeros(3))
+    assert bounce_capture.enclosure(level, light, 0.0, 20.0) == (1.0, 1.0)
     texels = bounce_capture.render_group_view(
         empty_scene, bpy.context.view_layer, light, 0.0, np.array([0.0, 0.0, 0.0]), (128, 64),
         np.zeros(3), str(tmp_path))

@@ -98,7 +98,7 @@ def test_a_level_20_km_away_bakes_the_lights_of_the_level_at_the_origin_shifted(
 def test_an_adaptive_bake_20_km_away_estimates_and_splits_as_at_the_origin(addon):
     """Blender casts the adaptive mode's rays (landing receivers, return rays, covered cells)
     in float32, 2 mm steps at 20 km: they start far enough off their surfaces not to hit
-    them (landing.ray_offset_m). With a 0.1 mm start the far level estimated 35 % error
+    them (surfaces.ray_offset_m). With a 0.1 mm start the far level estimated 35 % error
     against 6 % at the origin and split into 228 lights against 202. Rounding of the rays
     still moves a few splits: measured 196 lights, 6.7 %."""
     figures = []
@@ -459,7 +459,7 @@ def test_a_helper_hidden_for_render_does_not_catch_the_bounce_light(addon):
 def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_scene):
     """An instanced collection's objects live in an excluded collection and still render;
     an object or a collection hidden for render does not."""
-    from indirect_spotlights.bake import landing
+    from indirect_spotlights.bake import surfaces
 
     asset = bpy.data.collections.new("Asset")
     empty_scene.collection.children.link(asset)
@@ -484,8 +484,9 @@ def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_sce
     bpy.context.view_layer.update()
     origins = np.array([[10.0, 0.0, 5.0], [20.0, 0.0, 5.0], [30.0, 0.0, 5.0]])
     down = np.tile([0.0, 0.0, -1.0], (3, 1))
-    hit, locations, _ = landing.cast_rays(empty_scene, bpy.context.evaluated_depsgraph_get(),
-                                          origins, down, 20.0)
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer,
+                                      bpy.context.evaluated_depsgraph_get(), np.zeros(3))
+    hit, locations, _ = level.cast(origins, down, 20.0)
     assert hit.all()
     np.testing.assert_allclose(locations[:, 2], [0.0, -1.0, -1.0], atol=1e-5)
 

@@ -1,0 +1,127 @@
+"""The level's surfaces that render, in one BVH tree: what the bake's ray casts hit (bpy).
+
+Receivers, return rays, covered area lights, the self-estimate and the further bounces all
+cast rays against the level. scene.ray_cast would serve them, but it visits every object in
+the view layer on every ray, lights included: 2,000 generated lights made a ray 15 times
+slower (5.2 against 81.5 µs), so a re-bake cast its rays twice as slowly as the first bake.
+It also sees what the viewport shows, so a helper hidden for render would stop rays that the
+renders let through. One tree of the triangles that render, built once per bake, costs the
+same whatever the scene holds besides, and holds only what renders.
+
+The triangles are held relative to the level's centre: Blender keeps a tree's coordinates in
+float32, and a level 20 km from the origin would otherwise hold its vertices to 2 mm.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+from mathutils.bvhtree import BVHTree
+
+from . import capture
+
+EPSILON_M = 1e-4
+"""Rays start at least this far along their direction and the texel's normal (ray_offset_m)."""
+FLOAT32_STEPS = 4
+"""...and at least this many float32 steps of their coordinates (ray_offset_m)."""
+
+
+def ray_offset_m(points_m: np.ndarray) -> float:
+    """How far (m) rays from these world-space points (r, 3) m start off them: EPSILON_M, or
+    FLOAT32_STEPS float32 steps at their largest coordinate where that is more. Blender holds
+    positions in float32: 20 km from the origin a step is 2 mm, and a ray started 0.1 mm off
+    its surface could start behind it and hit that surface (an adaptive bake there estimated
+    35 % error against 6 % at the origin, and split its clusters after that)."""
+    points_m = np.asarray(points_m, dtype=np.float64)
+    if points_m.size == 0:
+        return EPSILON_M
+    largest = np.float32(min(float(np.abs(points_m).max()), 3e38))
+    return max(EPSILON_M, FLOAT32_STEPS * float(np.spacing(largest)))
+
+
+def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+                       origin_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (v, 3) m relative to origin_m, triangles (t, 3) indices into them) of every
+    surface that renders in the view layer, as evaluated: modifiers, geometry nodes,
+    instances, and curves, text, surfaces and metaballs as Blender meshes them. A mirrored
+    instance's triangles are wound back, so that each keeps the side it renders as front."""
+    origin_m = np.asarray(origin_m, dtype=np.float64)
+    meshes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    vertices, triangles, count = [], [], 0
+    for ob, matrix in capture.rendered_instances(view_layer, depsgraph, {"MESH"}):
+        mesh = ob.data
+        key = mesh.as_pointer()  # instances of one mesh share its triangulation
+        if key not in meshes:
+            co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
+            mesh.vertices.foreach_get("co", co)
+            mesh.calc_loop_triangles()
+            corners = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
+            mesh.loop_triangles.foreach_get("vertices", corners)
+            meshes[key] = co.reshape(-1, 3), corners.reshape(-1, 3)
+        co, corners = meshes[key]
+        if len(corners) == 0:
+            continue
+        linear = matrix[:3, :3]
+        vertices.append(co @ linear.T + (matrix[:3, 3] - origin_m))
+        triangles.append((corners[:, ::-1] if np.linalg.det(linear) < 0.0 else corners) + count)
+        count += len(co)
+    if not triangles:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    return np.concatenate(vertices), np.concatenate(triangles)
+
+
+class RenderedSurfaces:
+    """Ray casts against the surfaces that render in a view layer (rendered_triangles), as
+    they are when this is made: building the tree takes about 0.3 s for the monastery's
+    125,000 triangles, and lights added afterwards change nothing."""
+
+    def __init__(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+                 origin_m: np.ndarray):
+        """origin_m : (3,) m, world space, near the level's centre (capture.render_origin)."""
+        self.origin_m = np.asarray(origin_m, dtype=np.float64)
+        vertices, triangles = rendered_triangles(view_layer, depsgraph, self.origin_m)
+        self.triangle_count = len(triangles)
+        self._tree = (BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
+                                           all_triangles=True) if len(triangles) else None)
+
+    def first_hit(self, start_m: np.ndarray, direction: np.ndarray,
+                  distance_m: float) -> tuple[bool, np.ndarray, np.ndarray]:
+        """(found, location (3,) m world space, normal (3,) of the surface's front) of the
+        first surface along one ray from exactly start_m (3,) m world space, direction (3,)
+        a unit vector, within distance_m."""
+        hit, locations, normals = self.cast_from(np.reshape(start_m, (1, 3)),
+                                                 np.reshape(direction, (1, 3)), distance_m)
+        return bool(hit[0]), locations[0], normals[0]
+
+    def cast(self, origins_m: np.ndarray, directions: np.ndarray,
+             distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """cast_from, each ray starting ray_offset_m (of all the origins) along its direction
+        from origins_m (r, 3) m world space, so that it does not hit the surface it leaves."""
+        origins_m = np.asarray(origins_m, dtype=np.float64)
+        directions = np.asarray(directions, dtype=np.float64)
+        return self.cast_from(origins_m + directions * ray_offset_m(origins_m), directions,
+                              distance_m)
+
+    def cast_from(self, starts_m: np.ndarray, directions: np.ndarray,
+                  distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(hit (r,) bool, locations (r, 3) m world space, normals (r, 3) of the surfaces'
+        fronts) of rays from starts_m (r, 3) m world space along directions (r, 3) unit
+        vectors, each travelling at most distance_m (a number, or (r,) m); zeros where a ray
+        hits nothing."""
+        starts_m = np.asarray(starts_m, dtype=np.float64).reshape(-1, 3)
+        directions = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+        reach_m = np.broadcast_to(np.asarray(distance_m, dtype=np.float64), len(starts_m))
+        hit = np.zeros(len(starts_m), dtype=bool)
+        locations, normals = np.zeros((len(starts_m), 3)), np.zeros((len(starts_m), 3))
+        tree = self._tree
+        if tree is None:
+            return hit, locations, normals
+        cast = tree.ray_cast
+        for row, (start, direction, reach) in enumerate(zip(
+                (starts_m - self.origin_m).tolist(), directions.tolist(), reach_m.tolist())):
+            if reach > 0.0:
+                location, normal, _, _ = cast(start, direction, reach)
+                if location is not None:
+                    hit[row], locations[row], normals[row] = True, location, normal
+        locations[hit] += self.origin_m
+        return hit, locations, normals

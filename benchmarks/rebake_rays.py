@@ -1,0 +1,120 @@
+"""What the bake's ray casts cost, and whether a re-bake among many lights pays more.
+
+The bake casts its rays (landing receivers, return rays, covered cells, the self-estimate)
+against one BVH tree of the surfaces that render (bake/surfaces.py). Before, it called
+scene.ray_cast, which visits every object in the view layer on every ray, the generated
+lights of the bake before included.
+
+1. Rays: the monastery, the same random rays cast with scene.ray_cast and with
+   surfaces.RenderedSurfaces, first as the scene comes and then with --lights area lights
+   added; prints µs per ray and each figure's ratio to scene.ray_cast without the lights.
+2. Bakes: the monastery baked (adaptive, area lights, RSM --resolution) and then baked again
+   with the first bake's lights in the scene, as an artist re-bakes; prints the cluster and
+   estimate stages' seconds of both and their ratios.
+
+Run: .venv/bin/python benchmarks/rebake_rays.py [--rays 20000] [--lights 2000]
+     [--resolution 512]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from accuracy_sweep import build  # noqa: E402
+
+import indirect_spotlights  # noqa: E402
+from indirect_spotlights.bake import capture, surfaces  # noqa: E402
+from indirect_spotlights.bake.pipeline import BakeSettings, bake  # noqa: E402
+
+
+def _rays(corners_m: np.ndarray, count: int):
+    """(starts (r, 3) m, directions (r, 3)): points in the level's box, random directions."""
+    rng = np.random.default_rng(0)
+    starts = rng.uniform(corners_m.min(axis=0), corners_m.max(axis=0), (count, 3))
+    directions = rng.normal(size=(count, 3))
+    return starts, directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
+def _scene_ray_cast(scene, depsgraph, starts, directions, distance_m):
+    """hit (r,) bool: the rays cast one by one with scene.ray_cast, as the bake did."""
+    return np.array([scene.ray_cast(depsgraph, Vector(start), Vector(direction),
+                                    distance=distance_m)[0]
+                     for start, direction in zip(starts.tolist(), directions.tolist())])
+
+
+def _per_ray_us(cast, count: int) -> float:
+    tick = time.perf_counter()
+    cast()
+    return (time.perf_counter() - tick) / count * 1e6
+
+
+def rays(count: int, light_count: int) -> None:
+    scene = build("samurai")
+    layer = bpy.context.view_layer
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    corners = capture.lit_geometry_corners(layer, depsgraph)
+    distance_m = float(np.linalg.norm(np.ptp(corners, axis=0)))
+    starts, directions = _rays(corners, count)
+    tick = time.perf_counter()
+    level = surfaces.RenderedSurfaces(layer, depsgraph, capture.render_origin(corners))
+    print(f"tree: {level.triangle_count} triangles, built in "
+          f"{time.perf_counter() - tick:.2f} s")
+    figures = {}
+    for lights in (0, light_count):
+        if lights:
+            crowd = bpy.data.collections.new("Crowd")
+            scene.collection.children.link(crowd)
+            for index in range(lights):
+                ob = bpy.data.objects.new(f"Lamp {index}", bpy.data.lights.new("Lamp", "AREA"))
+                ob.location = tuple(starts[index % count])
+                crowd.objects.link(ob)
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+        plain = _scene_ray_cast(scene, depsgraph, starts, directions, distance_m)
+        hit = level.cast_from(starts, directions, distance_m)[0]
+        figures[f"scene.ray_cast, {lights} lights"] = _per_ray_us(
+            lambda: _scene_ray_cast(scene, depsgraph, starts, directions, distance_m), count)
+        figures[f"RenderedSurfaces, {lights} lights"] = _per_ray_us(
+            lambda: level.cast_from(starts, directions, distance_m), count)
+        print(f"{lights} lights: {int(plain.sum())} of {count} rays hit with scene.ray_cast, "
+              f"{int(hit.sum())} with the tree, {int((plain != hit).sum())} differ")
+    base = figures["scene.ray_cast, 0 lights"]
+    print("| rays cast with | µs per ray | ratio |\n|---|---|---|")
+    for name, us in figures.items():
+        print(f"| {name} | {us:.1f} | {us / base:.2f} |")
+
+
+def bakes(resolution: int) -> None:
+    build("samurai")
+    settings = BakeSettings(mode="adaptive", resolution=resolution, light_model="AREA")
+    first = bake(bpy.context, settings)
+    again = bake(bpy.context, settings)
+    print(f"RSM {resolution}: {first.lights} lights, then {again.lights} on the re-bake")
+    print("| stage | first bake s | re-bake s | ratio |\n|---|---|---|---|")
+    for stage in ("capture", "cluster", "estimate"):
+        a, b = first.seconds[stage], again.seconds[stage]
+        print(f"| {stage} | {a:.2f} | {b:.2f} | {b / a:.2f} |")
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rays", type=int, default=20000)
+    parser.add_argument("--lights", type=int, default=2000)
+    parser.add_argument("--resolution", type=int, default=512)
+    args = parser.parse_args(argv)
+    indirect_spotlights.register()
+    print(f"Blender {bpy.app.version_string}")
+    rays(args.rays, args.lights)
+    bakes(args.resolution)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

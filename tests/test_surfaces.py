@@ -1,0 +1,95 @@
+"""The bake's ray casts (bake/surfaces.py) through real Blender: they hit what renders where
+Blender's own ray cast does, keep each surface's front, and stay precise far from the
+origin."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+import builders
+
+
+def _level(scene):
+    """A mirrored plane, a filled curve, a text, a subdivided sphere and an instanced
+    collection: surfaces that Blender meshes in different ways."""
+    mirrored = builders.plane(scene, "Mirrored", size=3.0, location=(-4.0, 0.0, 0.0))
+    mirrored.scale = (1.0, 1.0, -1.0)
+    bpy.ops.curve.primitive_bezier_circle_add(radius=1.2, location=(0.0, 0.0, 0.5))
+    curve = bpy.context.object
+    curve.data.dimensions = "2D"
+    curve.data.fill_mode = "BOTH"
+    bpy.ops.object.text_add(location=(3.0, -0.5, 0.2))
+    bpy.context.object.data.body = "IS"
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(0.0, 4.0, 0.0))
+    bpy.context.object.modifiers.new("Smooth", "SUBSURF").levels = 1
+    asset = bpy.data.collections.new("Asset")
+    scene.collection.children.link(asset)
+    bpy.ops.mesh.primitive_cube_add(size=1.0)
+    cube = bpy.context.object
+    scene.collection.objects.unlink(cube)
+    asset.objects.link(cube)
+    bpy.context.view_layer.layer_collection.children["Asset"].exclude = True
+    for index, x in enumerate((-3.0, 3.0)):
+        instance = bpy.data.objects.new(f"Asset instance {index}", None)
+        instance.instance_type = "COLLECTION"
+        instance.instance_collection = asset
+        instance.location = (x, -4.0, 0.0)
+        instance.rotation_euler = (0.3, 0.2 * index, 0.5)
+        scene.collection.objects.link(instance)
+    bpy.context.view_layer.update()
+
+
+def test_rays_hit_where_blenders_own_ray_cast_does_with_the_same_normals(empty_scene):
+    from indirect_spotlights.bake import surfaces
+
+    _level(empty_scene)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer, depsgraph,
+                                      np.array([0.25, -0.5, 0.125]))
+    rng = np.random.default_rng(3)
+    # Rays from all sides at points round each object.
+    centres = np.array([(-4.0, 0.0, 0.0), (0.0, 0.0, 0.5), (3.5, -0.2, 0.2), (0.0, 4.0, 0.0),
+                        (-3.0, -4.0, 0.0), (3.0, -4.0, 0.0)])
+    targets = centres[rng.integers(len(centres), size=3000)] + rng.normal(0.0, 0.6, (3000, 3))
+    directions = rng.normal(size=(3000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    starts = targets - 3.0 * directions
+    hit, locations, normals = level.cast_from(starts, directions, 8.0)
+    expected = [empty_scene.ray_cast(depsgraph, Vector(start), Vector(direction), distance=8.0)
+                for start, direction in zip(starts.tolist(), directions.tolist())]
+    found = np.array([row[0] for row in expected])
+    assert found.sum() > 1000
+    # Each kind of surface (the cube through its two instances) stands in some ray's way.
+    assert {row[4].name for row in expected if row[0]} == {
+        "Mirrored", "BézierCircle", "Text", "Sphere", "Cube"}
+    np.testing.assert_array_equal(hit, found)
+    np.testing.assert_allclose(locations[hit], [tuple(row[1]) for row in expected if row[0]],
+                               rtol=0.0, atol=1e-4)
+    # Blender turns a mirrored object's normals with it: its front is what renders as front.
+    np.testing.assert_allclose(normals[hit], [tuple(row[2]) for row in expected if row[0]],
+                               rtol=0.0, atol=1e-4)
+    mirrored = level.first_hit(np.array([-4.0, 0.5, 2.0]), np.array([0.0, 0.0, -1.0]), 5.0)
+    assert mirrored[0] and mirrored[2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)
+
+
+def test_rays_20_km_away_land_to_a_tenth_of_a_millimetre(empty_scene):
+    """Float32 holds positions 20 km from the origin to 2 mm; the tree holds them relative
+    to the level, so a ray there lands where the surface is."""
+    from indirect_spotlights.bake import capture, surfaces
+
+    far = np.array([20000.0, -20000.0, 256.0])
+    builders.plane(empty_scene, "Floor", size=8.0, location=tuple(far))
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    corners = capture.lit_geometry_corners(bpy.context.view_layer, depsgraph)
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer, depsgraph,
+                                      capture.render_origin(corners))
+    rng = np.random.default_rng(0)
+    targets = far + np.column_stack([rng.uniform(-3.0, 3.0, (50, 2)), np.zeros(50)])
+    directions = np.tile([0.3, 0.0, -1.0], (50, 1)) / np.hypot(0.3, 1.0)
+    hit, locations, _ = level.cast_from(targets - 2.0 * directions, directions, 5.0)
+    assert hit.all()
+    np.testing.assert_allclose(locations, targets, rtol=0.0, atol=1e-4)
