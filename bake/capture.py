@@ -141,28 +141,40 @@ def _sun_rotation(name: str, matrix_world) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
-                       types: set[str] = _SURFACE_TYPES):
-    """(evaluated object, matrix_world (4, 4)) of every object and instance of these types
-    that renders in the view layer (an instance renders if what instances it does). The
-    objects are the depsgraph's: valid until the next step of the iteration."""
-    renderable = {ob.name_full for ob in renderable_objects(view_layer)}
+def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph):
+    """(object, matrix_world (4, 4), hidden) of every surface object and instance that renders
+    in the view layer (an instance renders if what instances it does), as the depsgraph
+    evaluates it; valid until the next step of the iteration.
+
+    The depsgraph's instances leave out what the viewport hides (the eye or the monitor
+    icon) though it renders: those come after, hidden True, as evaluated_get gives them (one
+    hidden with the eye is evaluated; one disabled in viewports comes without its modifiers,
+    which nothing evaluates). What a hidden object instances is missing. The depsgraph gives
+    a curve, text, surface or metaball twice: as itself and as a mesh instance of it."""
+    renderable = {ob.name_full: ob for ob in renderable_objects(view_layer)}
+    seen = set()
     for instance in depsgraph.object_instances:
         ob = instance.object
         source = instance.parent if instance.is_instance else ob
-        if ob.type not in types or source is None:
+        if source is None:
             continue
-        if source.original.name_full not in renderable:
+        seen.add(source.original.name_full)
+        if ob.type not in _SURFACE_TYPES or source.original.name_full not in renderable:
             continue
-        yield ob, np.array(instance.matrix_world, dtype=np.float64)
+        yield ob, np.array(instance.matrix_world, dtype=np.float64), False
+    for name, ob in renderable.items():
+        if name not in seen and ob.type in _SURFACE_TYPES:
+            evaluated = ob.evaluated_get(depsgraph)
+            yield evaluated, np.array(evaluated.matrix_world, dtype=np.float64), True
 
 
 def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
                          depsgraph: bpy.types.Depsgraph) -> np.ndarray:
     """World-space bounding-box corners (m, 3) of every surface that renders, as evaluated
-    (modifiers, geometry nodes) and including instances."""
+    (modifiers, geometry nodes), including instances and what the viewport hides
+    (rendered_instances)."""
     corners = []
-    for ob, matrix in rendered_instances(view_layer, depsgraph):
+    for ob, matrix, _ in rendered_instances(view_layer, depsgraph):
         box = np.array([tuple(corner) for corner in ob.bound_box], dtype=np.float64)
         corners.append(box @ matrix[:3, :3].T + matrix[:3, 3])
     if not corners:

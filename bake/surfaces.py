@@ -39,25 +39,42 @@ def ray_offset_m(points_m: np.ndarray) -> float:
     return max(EPSILON_M, FLOAT32_STEPS * float(np.spacing(largest)))
 
 
+_MESHABLE = {"CURVE", "SURFACE", "FONT", "META"}
+"""Object types that render as the mesh Blender makes of them (Object.to_mesh)."""
+
+
+def _triangulated(mesh: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (v, 3) in the mesh's space, triangles (t, 3) indices into them)."""
+    co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    mesh.calc_loop_triangles()
+    corners = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
+    mesh.loop_triangles.foreach_get("vertices", corners)
+    return co.reshape(-1, 3), corners.reshape(-1, 3)
+
+
 def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
                        origin_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(vertices (v, 3) m relative to origin_m, triangles (t, 3) indices into them) of every
     surface that renders in the view layer, as evaluated: modifiers, geometry nodes,
-    instances, and curves, text, surfaces and metaballs as Blender meshes them. A mirrored
-    instance's triangles are wound back, so that each keeps the side it renders as front."""
+    instances, curves, text, surfaces and metaballs as Blender meshes them, and what the
+    viewport hides (capture.rendered_instances). A mirrored instance's triangles are wound
+    back, so that each keeps the side it renders as front."""
     origin_m = np.asarray(origin_m, dtype=np.float64)
     meshes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     vertices, triangles, count = [], [], 0
-    for ob, matrix in capture.rendered_instances(view_layer, depsgraph, {"MESH"}):
-        mesh = ob.data
-        key = mesh.as_pointer()  # instances of one mesh share its triangulation
-        if key not in meshes:
-            co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
-            mesh.vertices.foreach_get("co", co)
-            mesh.calc_loop_triangles()
-            corners = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
-            mesh.loop_triangles.foreach_get("vertices", corners)
-            meshes[key] = co.reshape(-1, 3), corners.reshape(-1, 3)
+    for ob, matrix, hidden in capture.rendered_instances(view_layer, depsgraph):
+        if ob.type == "MESH":
+            key = ob.data.as_pointer()  # instances of one mesh share its triangulation
+            if key not in meshes:
+                meshes[key] = _triangulated(ob.data)
+        elif hidden and ob.type in _MESHABLE:
+            # A curve or text the viewport hides has no mesh instance of its own.
+            key = ob.as_pointer()
+            meshes[key] = _triangulated(ob.to_mesh())
+            ob.to_mesh_clear()
+        else:
+            continue
         co, corners = meshes[key]
         if len(corners) == 0:
             continue

@@ -93,3 +93,42 @@ def test_rays_20_km_away_land_to_a_tenth_of_a_millimetre(empty_scene):
     hit, locations, _ = level.cast_from(targets - 2.0 * directions, directions, 5.0)
     assert hit.all()
     np.testing.assert_allclose(locations, targets, rtol=0.0, atol=1e-4)
+
+
+@pytest.mark.parametrize("hide", ["eye", "monitor"])
+def test_what_the_viewport_hides_still_bakes_as_it_renders(empty_scene, hide):
+    """An artist hides a wall in the viewport (H, or the monitor icon) to work behind it; the
+    renders still show it, so the bake must too: it frames the sun's view round it, and its
+    rays stop at it, as if it were shown."""
+    from indirect_spotlights.bake import capture, surfaces
+    from indirect_spotlights.bake.pipeline import BakeSettings, bake
+
+    builders.plane(empty_scene, "Floor", size=4.0)
+    builders.sun(empty_scene, direction=(0.5, 0.2, -1.0))
+    wall = builders.plane(empty_scene, "Wall", size=2.0, location=(3.0, 0.0, 1.0))
+    wall.rotation_euler = (0.0, 1.5708, 0.0)
+    bpy.ops.object.text_add(location=(-2.8, 0.0, 0.2))
+    text = bpy.context.object
+    bpy.context.view_layer.update()
+    settings = BakeSettings(resolution=64, mode="adaptive")
+    shown = bake(bpy.context, settings)
+    for ob in (wall, text):
+        if hide == "eye":
+            ob.hide_set(True)
+        else:
+            ob.hide_viewport = True
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer, depsgraph, np.zeros(3))
+    found, location, _ = level.first_hit(np.array([1.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
+                                         5.0)
+    assert found and location == pytest.approx([3.0, 0.0, 1.0], abs=1e-5)
+    x, y = np.meshgrid(np.linspace(-2.7, -1.0, 20), np.linspace(0.05, 0.6, 10))
+    above = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 1.0)])
+    _, landed, _ = level.cast_from(above, np.tile([0.0, 0.0, -1.0], (x.size, 1)), 5.0)
+    assert np.sum(np.abs(landed[:, 2] - 0.2) < 1e-5) > 20  # on the text, not the floor
+    corners = capture.lit_geometry_corners(bpy.context.view_layer, depsgraph)
+    assert corners[:, 0].max() == pytest.approx(3.0, abs=1e-5)
+    hidden = bake(bpy.context, settings)
+    assert (hidden.texels, hidden.lights) == (shown.texels, shown.lights)
+    assert hidden.estimated_error == pytest.approx(shown.estimated_error, abs=1e-9)
