@@ -264,6 +264,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     if settings.max_bounces > 1:
         seconds["bounces"] = 0.0
     decisions: list[dict] = []
+    if not surfaces.tree:
+        decisions.append(Decision(
+            "ray casts", "scene.ray_cast",
+            f"more than {surfaces.max_triangles:,} triangles render, too many for one tree: "
+            "the rays are slower and miss what the viewport hides",
+            {"max_triangles": surfaces.max_triangles}).as_dict())
     batches = []
     sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                    for sun in suns if sun.is_dark]

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import bpy
 import numpy as np
+from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 
 from . import capture
@@ -53,16 +54,23 @@ def _triangulated(mesh: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray]:
     return co.reshape(-1, 3), corners.reshape(-1, 3)
 
 
+MAX_TRIANGLES = 8_000_000
+"""At most this many triangles (instances counted each time) go into the tree: about 1.5 GB
+of tree, 3 GB while it is built, 13 s (measured 1.7 s and 370 MB for 1,000,000). A level
+with more, such as dense instanced scatter, is ray cast with scene.ray_cast (_ViewportRays)."""
+
+
 def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
-                       origin_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                       origin_m: np.ndarray, max_triangles: int):
     """(vertices (v, 3) m relative to origin_m, triangles (t, 3) indices into them) of every
     surface that renders in the view layer, as evaluated: modifiers, geometry nodes,
     instances, curves, text, surfaces and metaballs as Blender meshes them, and what the
     viewport hides (capture.rendered_instances). A mirrored instance's triangles are wound
-    back, so that each keeps the side it renders as front."""
+    back, so that each keeps the side it renders as front. None if there are more than
+    max_triangles."""
     origin_m = np.asarray(origin_m, dtype=np.float64)
     meshes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    vertices, triangles, count = [], [], 0
+    vertices, triangles, count, triangle_count = [], [], 0, 0
     for ob, matrix, hidden in capture.rendered_instances(view_layer, depsgraph):
         if ob.type == "MESH":
             key = ob.data.as_pointer()  # instances of one mesh share its triangulation
@@ -78,6 +86,9 @@ def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
         co, corners = meshes[key]
         if len(corners) == 0:
             continue
+        triangle_count += len(corners)
+        if triangle_count > max_triangles:
+            return None
         linear = matrix[:3, :3]
         vertices.append(co @ linear.T + (matrix[:3, 3] - origin_m))
         triangles.append((corners[:, ::-1] if np.linalg.det(linear) < 0.0 else corners) + count)
@@ -90,16 +101,27 @@ def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
 class RenderedSurfaces:
     """Ray casts against the surfaces that render in a view layer (rendered_triangles), as
     they are when this is made: building the tree takes about 0.3 s for the monastery's
-    125,000 triangles, and lights added afterwards change nothing."""
+    125,000 triangles, and lights added afterwards change nothing. Over MAX_TRIANGLES the
+    rays go to scene.ray_cast instead (_ViewportRays; `tree` False)."""
 
     def __init__(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
-                 origin_m: np.ndarray):
-        """origin_m : (3,) m, world space, near the level's centre (capture.render_origin)."""
+                 origin_m: np.ndarray, max_triangles: int | None = None):
+        """origin_m : (3,) m, world space, near the level's centre (capture.render_origin);
+        max_triangles : MAX_TRIANGLES unless given."""
         self.origin_m = np.asarray(origin_m, dtype=np.float64)
-        vertices, triangles = rendered_triangles(view_layer, depsgraph, self.origin_m)
-        self.triangle_count = len(triangles)
-        self._tree = (BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
-                                           all_triangles=True) if len(triangles) else None)
+        self.max_triangles = MAX_TRIANGLES if max_triangles is None else int(max_triangles)
+        found = rendered_triangles(view_layer, depsgraph, self.origin_m, self.max_triangles)
+        self._tree, self._viewport = None, None
+        self.tree = found is not None
+        if found is None:
+            self.triangle_count = -1
+            self._viewport = _ViewportRays(depsgraph)
+        else:
+            vertices, triangles = found
+            self.triangle_count = len(triangles)
+            if len(triangles):
+                self._tree = BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
+                                                  all_triangles=True)
 
     def first_hit(self, start_m: np.ndarray, direction: np.ndarray,
                   distance_m: float) -> tuple[bool, np.ndarray, np.ndarray]:
@@ -130,6 +152,14 @@ class RenderedSurfaces:
         reach_m = np.broadcast_to(np.asarray(distance_m, dtype=np.float64), len(starts_m))
         hit = np.zeros(len(starts_m), dtype=bool)
         locations, normals = np.zeros((len(starts_m), 3)), np.zeros((len(starts_m), 3))
+        if self._viewport is not None:
+            for row, (start, direction, reach) in enumerate(zip(
+                    starts_m.tolist(), directions.tolist(), reach_m.tolist())):
+                if reach > 0.0:
+                    found = self._viewport.first_hit(start, direction, reach)
+                    if found is not None:
+                        hit[row], locations[row], normals[row] = True, found[0], found[1]
+            return hit, locations, normals
         tree = self._tree
         if tree is None:
             return hit, locations, normals
@@ -142,3 +172,42 @@ class RenderedSurfaces:
                     hit[row], locations[row], normals[row] = True, location, normal
         locations[hit] += self.origin_m
         return hit, locations, normals
+
+
+class _ViewportRays:
+    """scene.ray_cast for a level too big for one tree. It sees what the viewport shows: it
+    visits every object on every ray, lights included, and misses what the viewport hides;
+    a ray passes on through surfaces that do not render (at most MAX_PASSES)."""
+
+    MAX_PASSES = 8
+
+    def __init__(self, depsgraph: bpy.types.Depsgraph):
+        self._scene, self._depsgraph = depsgraph.scene, depsgraph
+        self._renders: dict[int, bool] = {}
+
+    def _rendering(self, ob: bpy.types.Object) -> bool:
+        """Not hidden for render, in at least one collection that is not (excluded
+        collections count: an instanced collection's objects often live in one)."""
+        key = ob.as_pointer()
+        if key not in self._renders:
+            self._renders[key] = not ob.hide_render and any(
+                not collection.hide_render for collection in ob.users_collection)
+        return self._renders[key]
+
+    def first_hit(self, start: list, direction: list, distance_m: float):
+        """(location (3,), normal (3,)) m world space of the first surface that renders along
+        the ray within distance_m, or None."""
+        start, direction = Vector(start), Vector(direction)
+        for _ in range(self.MAX_PASSES):
+            found, location, normal, _, ob, _ = self._scene.ray_cast(
+                self._depsgraph, start, direction, distance=distance_m)
+            if not found:
+                return None
+            if ob is None or self._rendering(ob):
+                return tuple(location), tuple(normal)
+            offset_m = ray_offset_m(np.array([tuple(location)]))
+            distance_m -= (location - start).length + offset_m
+            if distance_m <= 0.0:
+                return None
+            start = location + direction * offset_m
+        return None

@@ -11,15 +11,19 @@ lights of the bake before included.
 2. Bakes: the monastery baked (adaptive, area lights, RSM --resolution) and then baked again
    with the first bake's lights in the scene, as an artist re-bakes; prints the cluster and
    estimate stages' seconds of both and their ratios.
+3. Instances: a grid of --instances collection instances of a 1,280-triangle sphere; prints
+   the tree's triangles, build seconds and the growth of the process's peak memory (run
+   first, smallest grid first, so each step shows its own), and µs per ray both ways.
 
 Run: .venv/bin/python benchmarks/rebake_rays.py [--rays 20000] [--lights 2000]
-     [--resolution 512]
+     [--resolution 512] [--instances 1000,4000]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import time
 
@@ -103,14 +107,54 @@ def bakes(resolution: int) -> None:
         print(f"| {stage} | {a:.2f} | {b:.2f} | {b / a:.2f} |")
 
 
+def instanced(counts: list[int], rays: int = 5000) -> None:
+    print("| instances | triangles | build s | peak memory growth MiB | tree µs per ray | "
+          "scene.ray_cast µs per ray |\n|---|---|---|---|---|---|")
+    for count in counts:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        scene = bpy.context.scene
+        bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=0.4)
+        rock = bpy.context.object
+        asset = bpy.data.collections.new("Asset")
+        scene.collection.children.link(asset)
+        scene.collection.objects.unlink(rock)
+        asset.objects.link(rock)
+        bpy.context.view_layer.layer_collection.children["Asset"].exclude = True
+        side = int(np.ceil(np.sqrt(count)))
+        for index in range(count):
+            ob = bpy.data.objects.new(f"Rock {index}", None)
+            ob.instance_type, ob.instance_collection = "COLLECTION", asset
+            ob.location = (index % side, index // side, 0.0)
+            scene.collection.objects.link(ob)
+        layer = bpy.context.view_layer
+        layer.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        before_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        tick = time.perf_counter()
+        level = surfaces.RenderedSurfaces(layer, depsgraph, np.zeros(3))
+        build_s = time.perf_counter() - tick
+        grown_mib = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before_kib) / 1024
+        rng = np.random.default_rng(0)
+        starts = np.column_stack([rng.uniform(0.0, side, (rays, 2)), np.full(rays, 3.0)])
+        directions = np.tile([0.1, 0.05, -1.0], (rays, 1)) / np.linalg.norm([0.1, 0.05, -1.0])
+        tree_us = _per_ray_us(lambda: level.cast_from(starts, directions, 10.0), rays)
+        plain_us = _per_ray_us(lambda: _scene_ray_cast(scene, depsgraph, starts, directions,
+                                                       10.0), rays)
+        print(f"| {count} | {level.triangle_count} | {build_s:.2f} | {grown_mib:.0f} | "
+              f"{tree_us:.1f} | {plain_us:.1f} |")
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rays", type=int, default=20000)
     parser.add_argument("--lights", type=int, default=2000)
     parser.add_argument("--resolution", type=int, default=512)
+    parser.add_argument("--instances", default="1000,4000")
     args = parser.parse_args(argv)
     indirect_spotlights.register()
     print(f"Blender {bpy.app.version_string}")
+    # First, while the process's peak memory is its own.
+    instanced([int(count) for count in args.instances.split(",")])
     rays(args.rays, args.lights)
     bakes(args.resolution)
     return 0

@@ -456,9 +456,12 @@ def test_a_helper_hidden_for_render_does_not_catch_the_bounce_light(addon):
         np.testing.assert_allclose(a["location"], b["location"], atol=1e-6)
 
 
-def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_scene):
+@pytest.mark.parametrize("max_triangles", [None, 0], ids=["tree", "scene.ray_cast"])
+def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_scene,
+                                                                       max_triangles):
     """An instanced collection's objects live in an excluded collection and still render;
-    an object or a collection hidden for render does not."""
+    an object or a collection hidden for render does not. The same through scene.ray_cast,
+    which a level too big for one tree of triangles gets."""
     from indirect_spotlights.bake import surfaces
 
     asset = bpy.data.collections.new("Asset")
@@ -485,7 +488,9 @@ def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_sce
     origins = np.array([[10.0, 0.0, 5.0], [20.0, 0.0, 5.0], [30.0, 0.0, 5.0]])
     down = np.tile([0.0, 0.0, -1.0], (3, 1))
     level = surfaces.RenderedSurfaces(bpy.context.view_layer,
-                                      bpy.context.evaluated_depsgraph_get(), np.zeros(3))
+                                      bpy.context.evaluated_depsgraph_get(), np.zeros(3),
+                                      max_triangles)
+    assert level.tree == (max_triangles is None)
     hit, locations, _ = level.cast(origins, down, 20.0)
     assert hit.all()
     np.testing.assert_allclose(locations[:, 2], [0.0, -1.0, -1.0], atol=1e-5)

@@ -132,3 +132,25 @@ def test_what_the_viewport_hides_still_bakes_as_it_renders(empty_scene, hide):
     hidden = bake(bpy.context, settings)
     assert (hidden.texels, hidden.lights) == (shown.texels, shown.lights)
     assert hidden.estimated_error == pytest.approx(shown.estimated_error, abs=1e-9)
+
+
+def test_a_level_too_big_for_one_tree_bakes_through_scene_ray_cast_and_says_so(
+        empty_scene, monkeypatch):
+    """Over surfaces.MAX_TRIANGLES (dense instanced scatter) the rays go to scene.ray_cast:
+    the bake still splits where its light lands, keeps its flux and reports the choice."""
+    from indirect_spotlights.bake import surfaces
+    from indirect_spotlights.bake.pipeline import BakeSettings, bake
+
+    builders.small_level(empty_scene)
+    bpy.context.view_layer.update()
+    settings = BakeSettings(resolution=64, mode="adaptive", light_model="AREA")
+    with_tree = bake(bpy.context, settings)
+    assert not [d for d in with_tree.decisions if d["effect"] == "ray casts"]
+    monkeypatch.setattr(surfaces, "MAX_TRIANGLES", 10)
+    without = bake(bpy.context, settings)
+    (said,) = [d for d in without.decisions if d["effect"] == "ray casts"]
+    assert said["decided"] == "scene.ray_cast" and said["figures"]["max_triangles"] == 10
+    assert without.flux_relative_error < 1e-5
+    # A small level at the origin: the same rays to float32 rounding, the same splits.
+    assert without.lights == with_tree.lights
+    assert without.estimated_error == pytest.approx(with_tree.estimated_error, abs=1e-6)
