@@ -2,14 +2,17 @@
 
 Receivers, return rays, covered area lights, the self-estimate and the further bounces all
 cast rays against the level. scene.ray_cast would serve them, but it visits every object in
-the view layer on every ray, lights included: 2,000 generated lights made a ray 15 times
-slower (5.2 against 81.5 µs), so a re-bake cast its rays twice as slowly as the first bake.
-It also sees what the viewport shows, so a helper hidden for render would stop rays that the
-renders let through. One tree of the triangles that render, built once per bake, costs the
-same whatever the scene holds besides, and holds only what renders.
+the view layer on every ray, lights included: 2,000 area lights made the monastery's rays
+7.5 times slower (benchmarks/rebake_rays.py), so a re-bake clustered 1.7 times as slowly as
+the first bake. It also sees what the viewport shows, so a helper hidden for render would
+stop rays that the renders let through, and a wall hidden in the viewport would not. One
+tree of the triangles that render, built once per bake, costs the same whatever the scene
+holds besides, and holds what renders, shown or not.
 
 The triangles are held relative to the level's centre: Blender keeps a tree's coordinates in
-float32, and a level 20 km from the origin would otherwise hold its vertices to 2 mm.
+float32, and a level 20 km from the origin would otherwise hold its vertices to 2 mm. The
+tree holds every instance's triangles; a level with more than MAX_TRIANGLES of them is ray
+cast with scene.ray_cast as before (_ViewportRays), and the bake says so.
 """
 
 from __future__ import annotations
@@ -100,7 +103,7 @@ def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
 
 class RenderedSurfaces:
     """Ray casts against the surfaces that render in a view layer (rendered_triangles), as
-    they are when this is made: building the tree takes about 0.3 s for the monastery's
+    they are when this is made: building the tree takes 0.2-0.3 s for the monastery's
     125,000 triangles, and lights added afterwards change nothing. Over MAX_TRIANGLES the
     rays go to scene.ray_cast instead (_ViewportRays; `tree` False)."""
 
