@@ -257,19 +257,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     protected = emit.protected_lights(scene) if keep_edits else []
 
     seconds = {"capture": 0.0, "cluster": 0.0, "emit": 0.0}
-    tick = time.perf_counter()
-    # What every ray cast of the bake hits: the surfaces that render, without the lights.
+    # What every ray cast of the bake hits: the surfaces that render, without the lights
+    # (built by the first cast, in the cluster stage or the estimate).
     surfaces = RenderedSurfaces(view_layer, depsgraph, render_origin(corners))
-    seconds["capture"] += time.perf_counter() - tick
     if settings.max_bounces > 1:
         seconds["bounces"] = 0.0
     decisions: list[dict] = []
-    if not surfaces.tree:
-        decisions.append(Decision(
-            "ray casts", "scene.ray_cast",
-            f"more than {surfaces.max_triangles:,} triangles render, too many for one tree: "
-            "the rays are slower and miss what the viewport hides",
-            {"max_triangles": surfaces.max_triangles}).as_dict())
     batches = []
     sun_figures = [{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                    for sun in suns if sun.is_dark]
@@ -461,6 +454,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         sun_figures[figure]["estimated_error"] = estimated
         estimated_weighted += estimated * float(rsm.total_flux_w.sum())
     seconds["estimate"] = time.perf_counter() - tick
+    if surfaces.tree is False:
+        decisions.append(Decision(
+            "ray casts", "scene.ray_cast",
+            f"more than {surfaces.max_triangles:,} triangles render, too many for one tree: "
+            "the rays are slower and miss what the viewport hides",
+            {"max_triangles": surfaces.max_triangles}).as_dict())
     seconds["total"] = time.perf_counter() - started
     report = BakeReport(
         lights=len(created), texels=texels, flux_texels_w=flux_texels.tolist(),

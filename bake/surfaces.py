@@ -102,10 +102,10 @@ def rendered_triangles(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
 
 
 class RenderedSurfaces:
-    """Ray casts against the surfaces that render in a view layer (rendered_triangles), as
-    they are when this is made: building the tree takes 0.2-0.3 s for the monastery's
-    125,000 triangles, and lights added afterwards change nothing. Over MAX_TRIANGLES the
-    rays go to scene.ray_cast instead (_ViewportRays; `tree` False)."""
+    """Ray casts against the surfaces that render in a view layer (rendered_triangles). The
+    tree is built on the first cast, so that a bake holds it only after its capture's render
+    (0.2-0.3 s for the monastery's 125,000 triangles); the lights a bake emits change nothing
+    in it. Over max_triangles the rays go to scene.ray_cast instead (_ViewportRays)."""
 
     def __init__(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
                  origin_m: np.ndarray, max_triangles: int | None = None):
@@ -113,18 +113,29 @@ class RenderedSurfaces:
         max_triangles : MAX_TRIANGLES unless given."""
         self.origin_m = np.asarray(origin_m, dtype=np.float64)
         self.max_triangles = MAX_TRIANGLES if max_triangles is None else int(max_triangles)
-        found = rendered_triangles(view_layer, depsgraph, self.origin_m, self.max_triangles)
+        self._view_layer, self._depsgraph = view_layer, depsgraph
         self._tree, self._viewport = None, None
+        self.tree: bool | None = None
+        """True once built as a tree, False once cast through scene.ray_cast, None before
+        the first cast."""
+        self.triangle_count = 0
+
+    def build(self) -> "RenderedSurfaces":
+        """Build now, if no cast has yet (a benchmark times it); returns self."""
+        if self.tree is not None:
+            return self
+        found = rendered_triangles(self._view_layer, self._depsgraph, self.origin_m,
+                                   self.max_triangles)
         self.tree = found is not None
         if found is None:
-            self.triangle_count = -1
-            self._viewport = _ViewportRays(depsgraph)
-        else:
-            vertices, triangles = found
-            self.triangle_count = len(triangles)
-            if len(triangles):
-                self._tree = BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
-                                                  all_triangles=True)
+            self._viewport = _ViewportRays(self._depsgraph)
+            return self
+        vertices, triangles = found
+        self.triangle_count = len(triangles)
+        if len(triangles):
+            self._tree = BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
+                                              all_triangles=True)
+        return self
 
     def first_hit(self, start_m: np.ndarray, direction: np.ndarray,
                   distance_m: float) -> tuple[bool, np.ndarray, np.ndarray]:
@@ -155,6 +166,7 @@ class RenderedSurfaces:
         reach_m = np.broadcast_to(np.asarray(distance_m, dtype=np.float64), len(starts_m))
         hit = np.zeros(len(starts_m), dtype=bool)
         locations, normals = np.zeros((len(starts_m), 3)), np.zeros((len(starts_m), 3))
+        self.build()
         if self._viewport is not None:
             for row, (start, direction, reach) in enumerate(zip(
                     starts_m.tolist(), directions.tolist(), reach_m.tolist())):

@@ -68,7 +68,7 @@ def rays(count: int, light_count: int) -> None:
     distance_m = float(np.linalg.norm(np.ptp(corners, axis=0)))
     starts, directions = _rays(corners, count)
     tick = time.perf_counter()
-    level = surfaces.RenderedSurfaces(layer, depsgraph, capture.render_origin(corners))
+    level = surfaces.RenderedSurfaces(layer, depsgraph, capture.render_origin(corners)).build()
     print(f"tree: {level.triangle_count} triangles, built in "
           f"{time.perf_counter() - tick:.2f} s")
     figures = {}
@@ -131,7 +131,7 @@ def instanced(counts: list[int], rays: int = 5000) -> None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
         before_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         tick = time.perf_counter()
-        level = surfaces.RenderedSurfaces(layer, depsgraph, np.zeros(3))
+        level = surfaces.RenderedSurfaces(layer, depsgraph, np.zeros(3)).build()
         build_s = time.perf_counter() - tick
         grown_mib = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before_kib) / 1024
         rng = np.random.default_rng(0)

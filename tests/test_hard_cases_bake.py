@@ -490,8 +490,8 @@ def test_rays_stop_at_instanced_geometry_and_pass_what_does_not_render(empty_sce
     level = surfaces.RenderedSurfaces(bpy.context.view_layer,
                                       bpy.context.evaluated_depsgraph_get(), np.zeros(3),
                                       max_triangles)
-    assert level.tree == (max_triangles is None)
     hit, locations, _ = level.cast(origins, down, 20.0)
+    assert level.tree == (max_triangles is None)
     assert hit.all()
     np.testing.assert_allclose(locations[:, 2], [0.0, -1.0, -1.0], atol=1e-5)
 
