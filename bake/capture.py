@@ -141,6 +141,10 @@ def _sun_rotation(name: str, matrix_world) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
+MAX_INSTANCE_DEPTH = 16
+"""Collection instances inside collection instances are followed this deep at most."""
+
+
 def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph):
     """(object, matrix_world (4, 4), hidden) of every surface object and instance that renders
     in the view layer (an instance renders if what instances it does), as the depsgraph
@@ -149,8 +153,9 @@ def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
     The depsgraph's instances leave out what the viewport hides (the eye or the monitor
     icon) though it renders: those come after, hidden True, as evaluated_get gives them (one
     hidden with the eye is evaluated; one disabled in viewports comes without its modifiers,
-    which nothing evaluates). What a hidden object instances is missing. The depsgraph gives
-    a curve, text, surface or metaball twice: as itself and as a mesh instance of it."""
+    which nothing evaluates), with the collections they instance (_hidden_instances). The
+    depsgraph gives a curve, text, surface or metaball twice: as itself and as a mesh
+    instance of it."""
     renderable = {ob.name_full: ob for ob in renderable_objects(view_layer)}
     seen = set()
     for instance in depsgraph.object_instances:
@@ -163,9 +168,31 @@ def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
             continue
         yield ob, np.array(instance.matrix_world, dtype=np.float64), False
     for name, ob in renderable.items():
-        if name not in seen and ob.type in _SURFACE_TYPES:
+        if name not in seen:
             evaluated = ob.evaluated_get(depsgraph)
-            yield evaluated, np.array(evaluated.matrix_world, dtype=np.float64), True
+            yield from _hidden_instances(evaluated, depsgraph,
+                                         np.array(evaluated.matrix_world, dtype=np.float64))
+
+
+def _hidden_instances(ob: bpy.types.Object, depsgraph: bpy.types.Depsgraph,
+                      matrix: np.ndarray, depth: int = 0):
+    """rendered_instances' (object, matrix_world, True) of an object the viewport hides, at
+    `matrix` (4, 4), and of what it instances as a collection (the instanced objects that do
+    not render themselves are left out, as the renders leave them out), recursively."""
+    if ob.type in _SURFACE_TYPES:
+        yield ob, matrix, True
+    collection = ob.instance_collection if ob.instance_type == "COLLECTION" else None
+    if collection is None or depth >= MAX_INSTANCE_DEPTH:
+        return
+    offset = np.eye(4)
+    offset[:3, 3] = -np.array(collection.instance_offset, dtype=np.float64)
+    for child in collection.all_objects:
+        if child.hide_render:
+            continue
+        evaluated = child.evaluated_get(depsgraph)
+        yield from _hidden_instances(
+            evaluated, depsgraph,
+            matrix @ offset @ np.array(evaluated.matrix_world, dtype=np.float64), depth + 1)
 
 
 def lit_geometry_corners(view_layer: bpy.types.ViewLayer,

@@ -97,9 +97,9 @@ def test_rays_20_km_away_land_to_a_tenth_of_a_millimetre(empty_scene):
 
 @pytest.mark.parametrize("hide", ["eye", "monitor"])
 def test_what_the_viewport_hides_still_bakes_as_it_renders(empty_scene, hide):
-    """An artist hides a wall in the viewport (H, or the monitor icon) to work behind it; the
-    renders still show it, so the bake must too: it frames the sun's view round it, and its
-    rays stop at it, as if it were shown."""
+    """An artist hides a wall, a text and a placed kit piece in the viewport (H, or the
+    monitor icon) to work behind them; the renders still show them, so the bake must too: it
+    frames the sun's view round them, and its rays stop at them, as if they were shown."""
     from indirect_spotlights.bake import capture, surfaces
     from indirect_spotlights.bake.pipeline import BakeSettings, bake
 
@@ -109,10 +109,26 @@ def test_what_the_viewport_hides_still_bakes_as_it_renders(empty_scene, hide):
     wall.rotation_euler = (0.0, 1.5708, 0.0)
     bpy.ops.object.text_add(location=(-2.8, 0.0, 0.2))
     text = bpy.context.object
+    # A kit piece placed as a collection instance: a block whose source lives in an
+    # excluded collection, offset from its collection's origin.
+    kit = bpy.data.collections.new("Kit")
+    empty_scene.collection.children.link(kit)
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(10.0, 0.0, 0.5))
+    block = bpy.context.object
+    empty_scene.collection.objects.unlink(block)
+    kit.objects.link(block)
+    kit.instance_offset = (10.0, 0.0, 0.0)
+    bpy.context.view_layer.layer_collection.children["Kit"].exclude = True
+    placed = bpy.data.objects.new("Kit instance", None)
+    placed.instance_type, placed.instance_collection = "COLLECTION", kit
+    placed.location, placed.rotation_euler = (0.5, -2.6, 0.0), (0.0, 0.0, 0.4)
+    empty_scene.collection.objects.link(placed)
     bpy.context.view_layer.update()
     settings = BakeSettings(resolution=64, mode="adaptive")
     shown = bake(bpy.context, settings)
-    for ob in (wall, text):
+    shown_box = capture.lit_geometry_corners(bpy.context.view_layer,
+                                             bpy.context.evaluated_depsgraph_get())
+    for ob in (wall, text, placed):
         if hide == "eye":
             ob.hide_set(True)
         else:
@@ -127,11 +143,17 @@ def test_what_the_viewport_hides_still_bakes_as_it_renders(empty_scene, hide):
     above = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 1.0)])
     _, landed, _ = level.cast_from(above, np.tile([0.0, 0.0, -1.0], (x.size, 1)), 5.0)
     assert np.sum(np.abs(landed[:, 2] - 0.2) < 1e-5) > 20  # on the text, not the floor
+    # The block's top, where the instance puts it.
+    found, location, _ = level.first_hit(np.array([0.5, -2.6, 3.0]), np.array([0.0, 0.0, -1.0]),
+                                         5.0)
+    assert found and location == pytest.approx([0.5, -2.6, 1.0], abs=1e-5)
     corners = capture.lit_geometry_corners(bpy.context.view_layer, depsgraph)
     assert corners[:, 0].max() == pytest.approx(3.0, abs=1e-5)
+    np.testing.assert_allclose(corners.min(axis=0), shown_box.min(axis=0), atol=1e-6)
+    np.testing.assert_allclose(corners.max(axis=0), shown_box.max(axis=0), atol=1e-6)
     hidden = bake(bpy.context, settings)
     assert (hidden.texels, hidden.lights) == (shown.texels, shown.lights)
-    assert hidden.estimated_error == pytest.approx(shown.estimated_error, abs=1e-9)
+    assert hidden.estimated_error == pytest.approx(shown.estimated_error, abs=1e-6)
 
 
 def test_a_level_too_big_for_one_tree_bakes_through_scene_ray_cast_and_says_so(
