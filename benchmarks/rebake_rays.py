@@ -14,9 +14,11 @@ lights of the bake before included.
 3. Instances: a grid of --instances collection instances of a 1,280-triangle sphere; prints
    the tree's triangles, build seconds and the growth of the process's peak memory (run
    first, smallest grid first, so each step shows its own), and µs per ray both ways.
+4. An instanced level baked: --bake-instances of those rocks on a ground plane under a
+   low sun, adaptive, area lights, RSM 256; prints the stages' seconds and the lights.
 
 Run: .venv/bin/python benchmarks/rebake_rays.py [--rays 20000] [--lights 2000]
-     [--resolution 512] [--instances 1000,4000]
+     [--resolution 512] [--instances 1000,4000] [--bake-instances 1000]
 """
 
 from __future__ import annotations
@@ -107,25 +109,35 @@ def bakes(resolution: int) -> None:
         print(f"| {stage} | {a:.2f} | {b:.2f} | {b / a:.2f} |")
 
 
+def _rocks(count: int) -> int:
+    """A fresh file holding `count` collection instances of a 1,280-triangle sphere of 0.4 m
+    radius, one per metre on a square grid (the source in an excluded collection); returns
+    the grid's side in metres."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=0.4)
+    rock = bpy.context.object
+    asset = bpy.data.collections.new("Asset")
+    scene.collection.children.link(asset)
+    scene.collection.objects.unlink(rock)
+    asset.objects.link(rock)
+    bpy.context.view_layer.layer_collection.children["Asset"].exclude = True
+    side = int(np.ceil(np.sqrt(count)))
+    for index in range(count):
+        ob = bpy.data.objects.new(f"Rock {index}", None)
+        ob.instance_type, ob.instance_collection = "COLLECTION", asset
+        ob.location = (index % side, index // side, 0.0)
+        scene.collection.objects.link(ob)
+    bpy.context.view_layer.update()
+    return side
+
+
 def instanced(counts: list[int], rays: int = 5000) -> None:
     print("| instances | triangles | build s | peak memory growth MiB | tree µs per ray | "
           "scene.ray_cast µs per ray |\n|---|---|---|---|---|---|")
     for count in counts:
-        bpy.ops.wm.read_homefile(use_empty=True)
+        side = _rocks(count)
         scene = bpy.context.scene
-        bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=0.4)
-        rock = bpy.context.object
-        asset = bpy.data.collections.new("Asset")
-        scene.collection.children.link(asset)
-        scene.collection.objects.unlink(rock)
-        asset.objects.link(rock)
-        bpy.context.view_layer.layer_collection.children["Asset"].exclude = True
-        side = int(np.ceil(np.sqrt(count)))
-        for index in range(count):
-            ob = bpy.data.objects.new(f"Rock {index}", None)
-            ob.instance_type, ob.instance_collection = "COLLECTION", asset
-            ob.location = (index % side, index // side, 0.0)
-            scene.collection.objects.link(ob)
         layer = bpy.context.view_layer
         layer.update()
         depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -144,12 +156,39 @@ def instanced(counts: list[int], rays: int = 5000) -> None:
               f"{tree_us:.1f} | {plain_us:.1f} |")
 
 
+def instanced_bake(count: int) -> None:
+    side = _rocks(count)
+    scene = bpy.context.scene
+    for ob in scene.objects:
+        if ob.instance_type == "COLLECTION":
+            ob.location.z += 0.4  # the rocks sit on the ground
+    ground = bpy.data.objects.new("Ground", bpy.data.meshes.new("Ground"))
+    half = side / 2.0 + 1.0
+    ground.data.from_pydata([(-half, -half, 0.0), (half, -half, 0.0), (half, half, 0.0),
+                             (-half, half, 0.0)], [], [(0, 1, 2, 3)])
+    ground.location = (side / 2.0 - 0.5, side / 2.0 - 0.5, 0.0)
+    scene.collection.objects.link(ground)
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy = 3.0
+    sun.rotation_euler = (0.6, 0.3, 0.0)
+    scene.collection.objects.link(sun)
+    bpy.context.view_layer.update()
+    tick = time.perf_counter()
+    report = bake(bpy.context, BakeSettings(mode="adaptive", resolution=256,
+                                            light_model="AREA"))
+    print(f"{count} instanced rocks, RSM 256: {report.lights} lights from {report.texels} "
+          f"texels, estimated error {report.estimated_error:.4f}, "
+          f"{time.perf_counter() - tick:.1f} s; stages: "
+          + ", ".join(f"{stage} {s:.1f} s" for stage, s in report.seconds.items()))
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rays", type=int, default=20000)
     parser.add_argument("--lights", type=int, default=2000)
     parser.add_argument("--resolution", type=int, default=512)
     parser.add_argument("--instances", default="1000,4000")
+    parser.add_argument("--bake-instances", type=int, default=1000)
     args = parser.parse_args(argv)
     indirect_spotlights.register()
     print(f"Blender {bpy.app.version_string}")
@@ -157,6 +196,7 @@ def main(argv: list[str]) -> int:
     instanced([int(count) for count in args.instances.split(",")])
     rays(args.rays, args.lights)
     bakes(args.resolution)
+    instanced_bake(args.bake_instances)
     return 0
 
 
