@@ -457,8 +457,8 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
     if surfaces.tree is False:
         decisions.append(Decision(
             "ray casts", "scene.ray_cast",
-            f"more than {surfaces.max_triangles:,} triangles render, too many for one tree: "
-            "the rays are slower and miss what the viewport hides",
+            f"more than {surfaces.max_triangles:,} triangles render, or too many for memory, "
+            "to hold in one tree: the rays are slower and miss what the viewport hides",
             {"max_triangles": surfaces.max_triangles}).as_dict())
     seconds["total"] = time.perf_counter() - started
     report = BakeReport(

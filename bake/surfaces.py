@@ -105,7 +105,8 @@ class RenderedSurfaces:
     """Ray casts against the surfaces that render in a view layer (rendered_triangles). The
     tree is built on the first cast, so that a bake holds it only after its capture's render
     (0.2-0.3 s for the monastery's 125,000 triangles); the lights a bake emits change nothing
-    in it. Over max_triangles the rays go to scene.ray_cast instead (_ViewportRays)."""
+    in it. Over max_triangles, or where the copies for the tree do not fit in memory, the
+    rays go to scene.ray_cast instead (_ViewportRays)."""
 
     def __init__(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
                  origin_m: np.ndarray, max_triangles: int | None = None):
@@ -124,17 +125,19 @@ class RenderedSurfaces:
         """Build now, if no cast has yet (a benchmark times it); returns self."""
         if self.tree is not None:
             return self
-        found = rendered_triangles(self._view_layer, self._depsgraph, self.origin_m,
-                                   self.max_triangles)
+        try:
+            found = rendered_triangles(self._view_layer, self._depsgraph, self.origin_m,
+                                       self.max_triangles)
+            if found is not None and len(found[1]):
+                self._tree = BVHTree.FromPolygons(found[0].tolist(), found[1].tolist(),
+                                                  all_triangles=True)
+        except MemoryError:  # the copies for the tree do not fit: cast as Blender does
+            found, self._tree = None, None
         self.tree = found is not None
         if found is None:
             self._viewport = _ViewportRays(self._depsgraph)
-            return self
-        vertices, triangles = found
-        self.triangle_count = len(triangles)
-        if len(triangles):
-            self._tree = BVHTree.FromPolygons(vertices.tolist(), triangles.tolist(),
-                                              all_triangles=True)
+        else:
+            self.triangle_count = len(found[1])
         return self
 
     def first_hit(self, start_m: np.ndarray, direction: np.ndarray,

@@ -176,3 +176,24 @@ def test_a_level_too_big_for_one_tree_bakes_through_scene_ray_cast_and_says_so(
     # A small level at the origin: the same rays to float32 rounding, the same splits.
     assert without.lights == with_tree.lights
     assert without.estimated_error == pytest.approx(with_tree.estimated_error, abs=1e-3)
+
+
+def test_a_tree_that_does_not_fit_in_memory_leaves_the_rays_to_scene_ray_cast(empty_scene,
+                                                                              monkeypatch):
+    from indirect_spotlights.bake import surfaces
+
+    class NoRoom:
+        @staticmethod
+        def FromPolygons(*args, **kwargs):  # noqa: N802 - mathutils' name
+            raise MemoryError
+
+    builders.plane(empty_scene, "Floor", size=4.0)
+    bpy.context.view_layer.update()
+    monkeypatch.setattr(surfaces, "BVHTree", NoRoom)
+    level = surfaces.RenderedSurfaces(bpy.context.view_layer,
+                                      bpy.context.evaluated_depsgraph_get(), np.zeros(3))
+    found, location, normal = level.first_hit(np.array([0.5, 0.5, 2.0]),
+                                              np.array([0.0, 0.0, -1.0]), 5.0)
+    assert level.tree is False
+    assert found and location == pytest.approx([0.5, 0.5, 0.0], abs=1e-6)
+    assert normal == pytest.approx([0.0, 0.0, 1.0], abs=1e-6)
