@@ -28,7 +28,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from . import bounce, capture, clustering, exr, ownership
-from .surfaces import RenderedSurfaces, ray_offset_m
+from .surfaces import RenderedSurfaces, facing_rays, ray_offset_m
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -114,8 +114,7 @@ def enclosure(surfaces: RenderedSurfaces, lights: AggregateLights, offset_m: flo
     hit, locations, normals = surfaces.cast(origins, directions, distance_m)
     if not hit.any():
         return 0.0, 0.0
-    facing = np.where(np.einsum("ij,ij->i", normals[hit], directions[hit])[:, None] > 0.0,
-                      -normals[hit], normals[hit])
+    facing = facing_rays(normals[hit], directions[hit])
     second = bounce.reflected_rays(facing, seed + 1)
     landed_m = locations[hit]
     again, *_ = surfaces.cast(landed_m + facing * ray_offset_m(landed_m), second, distance_m)

@@ -14,16 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import estimate, returning
-from .surfaces import RenderedSurfaces, ray_offset_m
+from .surfaces import RenderedSurfaces, facing_rays, ray_offset_m
 
 MAX_RAYS = 16384
 """At most this many rays per set of receivers (about 0.1-0.4 s of ray casts)."""
-
-
-def _towards_origin(hit_normals: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """The hit surfaces' normals (r, 3), each turned to face the ray (r, 3) that hit it."""
-    return np.where(np.einsum("ij,ij->i", hit_normals, directions)[:, None] > 0.0,
-                    -hit_normals, hit_normals)
 
 
 def visibility_test(surfaces: RenderedSurfaces, origin_m: np.ndarray):
@@ -74,7 +68,7 @@ def landing_receivers(surfaces: RenderedSurfaces, positions_m: np.ndarray,
         if len(origins) == 0:
             break
         hit, locations, hit_normals = surfaces.cast(origins, directions, distance_m)
-        facing = _towards_origin(hit_normals, directions)
+        facing = facing_rays(hit_normals, directions)
         found_m.append(locations[hit])
         found_n.append(facing[hit])
         found_source.append(sources[hit])
@@ -103,6 +97,6 @@ def return_rays(surfaces: RenderedSurfaces, positions_m: np.ndarray, normals: np
         positions_m, normals, np.asarray(flux_w, dtype=np.float64).sum(axis=1), key, count,
         seed, lift_m=ray_offset_m(positions_m))
     hit, locations, hit_normals = surfaces.cast(origins, directions, distance_m)
-    facing = _towards_origin(hit_normals, directions)
+    facing = facing_rays(hit_normals, directions)
     return returning.ReturnRays(sources, hit, np.where(hit[:, None], locations - origin_m, 0.0),
                                 facing)

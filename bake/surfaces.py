@@ -43,6 +43,12 @@ def ray_offset_m(points_m: np.ndarray) -> float:
     return max(EPSILON_M, FLOAT32_STEPS * float(np.spacing(largest)))
 
 
+def facing_rays(hit_normals: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """The hit surfaces' normals (r, 3), each turned to face the ray (r, 3) that hit it."""
+    return np.where(np.einsum("ij,ij->i", hit_normals, directions)[:, None] > 0.0,
+                    -hit_normals, hit_normals)
+
+
 _MESHABLE = {"CURVE", "SURFACE", "FONT", "META"}
 """Object types that render as the mesh Blender makes of them (Object.to_mesh)."""
 
@@ -170,25 +176,19 @@ class RenderedSurfaces:
         hit = np.zeros(len(starts_m), dtype=bool)
         locations, normals = np.zeros((len(starts_m), 3)), np.zeros((len(starts_m), 3))
         self.build()
-        if self._viewport is not None:
-            for row, (start, direction, reach) in enumerate(zip(
-                    starts_m.tolist(), directions.tolist(), reach_m.tolist())):
-                if reach > 0.0:
-                    found = self._viewport.first_hit(start, direction, reach)
-                    if found is not None:
-                        hit[row], locations[row], normals[row] = True, found[0], found[1]
+        # The tree holds the level relative to origin_m; scene.ray_cast takes world space.
+        caster, shift_m = ((self._viewport, np.zeros(3)) if self._viewport is not None
+                           else (self._tree, self.origin_m))
+        if caster is None:
             return hit, locations, normals
-        tree = self._tree
-        if tree is None:
-            return hit, locations, normals
-        cast = tree.ray_cast
+        cast = caster.ray_cast
         for row, (start, direction, reach) in enumerate(zip(
-                (starts_m - self.origin_m).tolist(), directions.tolist(), reach_m.tolist())):
+                (starts_m - shift_m).tolist(), directions.tolist(), reach_m.tolist())):
             if reach > 0.0:
                 location, normal, _, _ = cast(start, direction, reach)
                 if location is not None:
                     hit[row], locations[row], normals[row] = True, location, normal
-        locations[hit] += self.origin_m
+        locations[hit] += shift_m
         return hit, locations, normals
 
 
@@ -212,20 +212,20 @@ class _ViewportRays:
                 not collection.hide_render for collection in ob.users_collection)
         return self._renders[key]
 
-    def first_hit(self, start: list, direction: list, distance_m: float):
-        """(location (3,), normal (3,)) m world space of the first surface that renders along
-        the ray within distance_m, or None."""
+    def ray_cast(self, start: list, direction: list, distance_m: float):
+        """As BVHTree.ray_cast: (location, normal, None, None), m world space, of the first
+        surface that renders along the ray within distance_m; location None if none."""
         start, direction = Vector(start), Vector(direction)
         for _ in range(self.MAX_PASSES):
             found, location, normal, _, ob, _ = self._scene.ray_cast(
                 self._depsgraph, start, direction, distance=distance_m)
             if not found:
-                return None
+                break
             if ob is None or self._rendering(ob):
-                return tuple(location), tuple(normal)
+                return location, normal, None, None
             offset_m = ray_offset_m(np.array([tuple(location)]))
             distance_m -= (location - start).length + offset_m
             if distance_m <= 0.0:
-                return None
+                break
             start = location + direction * offset_m
-        return None
+        return None, None, None, None
