@@ -58,6 +58,10 @@ class LightBatch:
     area_sides_m: np.ndarray | None = None
     """(k, 2) m, an area light's sides (a rectangle; refine.area_placement); None: a square
     of the cluster's area."""
+    source_extents: tuple[np.ndarray, np.ndarray] | None = None
+    """(depth_m (k,) m, turn (k,)): how far each cluster's texels lay from its light's plane
+    and direction (ownership.source_extents), recorded so that a re-bake finds them again;
+    None records zeros (the thesis's limits alone)."""
     returned_share: np.ndarray | None = None
     """(k,) the share of each light's flux that lands back on its own surface
     (returning.py): a light with a share gets a return light, the same light turned round,
@@ -128,20 +132,26 @@ def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
 
 def previous_sources(scene: bpy.types.Scene, bounce: int = 1) -> dict[str, tuple]:
     """The previous bake's sources of one bounce per sun name: (positions (k, 3) m,
-    normals (k, 3), radii (k,) m, owned (k,) bool). Owned: the light was kept, edited or
-    deleted."""
+    normals (k, 3), radii (k,) m, depths (k,) m, turns (k,), areas (k,) m², owned (k,)
+    bool), as ownership.claimed_texels takes them. Owned: the light was kept, edited or
+    deleted. A light and its return light share one record (one cluster's texels), listed
+    once."""
     lights = generated_lights(scene)
     alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
     kept = set(_protected(lights))
-    rows: dict[str, list] = {}
+    rows: dict[str, dict] = {}
     for source in scene.indirect_spotlights.sources:
         if source.sun is None or source.bounce != bounce:
             continue
         ob = alive.get(source.bake_id)
         owned = ob is None or ob in kept
-        rows.setdefault(source.sun.name, []).append(
-            (tuple(source.position_m), tuple(source.normal), source.radius_m, owned))
-    return {sun: tuple(np.array([row[i] for row in found]) for i in range(4))
+        place = (tuple(source.position_m), tuple(source.normal))
+        found = rows.setdefault(source.sun.name, {})
+        if place in found:
+            owned = owned or found[place][-1]
+        found[place] = (*place, source.radius_m, source.depth_m, source.turn, source.area_m2,
+                        owned)
+    return {sun: tuple(np.array([row[i] for row in found.values()]) for i in range(7))
             for sun, found in rows.items()}
 
 
@@ -267,11 +277,14 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         edges, sides = batch.edge_directions, batch.area_sides_m
         shares = (batch.returned_share if batch.returned_share is not None
                   else np.zeros(lights.count))
+        depths_m, turns = (batch.source_extents if batch.source_extents is not None
+                           else (np.zeros(lights.count), np.zeros(lights.count)))
         for row in np.flatnonzero(flux_power_w > 0.0):
             size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
                                 if sides is not None else (float(sizes_m[row]), None))
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]),
+                      float(depths_m[row]), float(turns[row]), float(lights.area_m2[row]),
                       batch.bounce)
             share = float(shares[row])
             # The return light shares its light's place and record and follows it: emit
@@ -334,12 +347,12 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     alive = {ob.indirect_spotlight.bake_id for ob in existing}
     keep_ids = {ob.indirect_spotlight.bake_id for ob in protected}
     kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m,
-                     s.bounce)
+                     s.depth_m, s.turn, s.area_m2, s.bounce)
                     for s in settings.sources
                     if keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
     settings.sources.clear()
-    for bake_id, sun, position, normal, radius, bounce in kept_records:
-        _add_source(settings, bake_id, sun, position, normal, radius, bounce)
+    for record in kept_records:
+        _add_source(settings, *record)
     objects = reused + created
     previous = None
     for ob, (light, source) in zip(objects, rows):
@@ -364,13 +377,17 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     return objects
 
 
-def _add_source(settings, bake_id, sun, position, normal, radius, bounce=1) -> None:
+def _add_source(settings, bake_id, sun, position, normal, radius, depth_m, turn, area_m2,
+                bounce) -> None:
     record = settings.sources.add()
     record.bake_id = bake_id
     record.sun = sun
     record.position_m = position
     record.normal = normal
     record.radius_m = radius
+    record.depth_m = depth_m
+    record.turn = turn
+    record.area_m2 = area_m2
     record.bounce = bounce
 
 

@@ -283,7 +283,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         claimed = 0
         if sun.name in previous:
             on_source = ownership.claimed_texels(
-                rsm.positions_m, rsm.normals, *previous[sun.name],
+                rsm.positions_m, rsm.normals, rsm.surface_area_m2, *previous[sun.name],
                 limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m),
                 rsm.texel_size_m)
             claimed = int(on_source.sum())
@@ -401,7 +401,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             offset_m=rsm.texel_size_m, reach_m=light_reach_m,
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
             light_model=settings.light_model, clearance_m=clearance_m, edge_directions=edges,
-            area_sides_m=sides, returned_share=returned))
+            area_sides_m=sides, returned_share=returned,
+            source_extents=ownership.source_extents(local_m, rsm.normals, lights.labels,
+                                                    lights.positions_m, lights.directions)))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -423,7 +425,12 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             batches.extend(dataclasses.replace(sun_batch, lights=item.lights, reach_m=reach_m,
                                                shadows=item.shadows, bounce=item.bounce,
                                                clearance_m=None, edge_directions=None,
-                                               area_sides_m=None, returned_share=None)
+                                               area_sides_m=None, returned_share=None,
+                                               source_extents=ownership.source_extents(
+                                                   item.texels.positions_m,
+                                                   item.texels.normals, item.lights.labels,
+                                                   item.lights.positions_m,
+                                                   item.lights.directions))
                            for item in further.bounces)
             decisions.extend(further.decisions)
             flux_texels += further.flux_texels_w

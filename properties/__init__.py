@@ -49,6 +49,11 @@ class IndirectSpotlightsSource(bpy.types.PropertyGroup):
     position_m: FloatVectorProperty(size=3, subtype="TRANSLATION", unit="LENGTH")
     normal: FloatVectorProperty(size=3, subtype="DIRECTION")
     radius_m: FloatProperty(unit="LENGTH")
+    depth_m: FloatProperty(unit="LENGTH",
+                           description="The farthest its texels lay off the light's plane")
+    turn: FloatProperty(description="The largest 1 - cos of the angle between its texels' "
+                                    "normals and the light's direction")
+    area_m2: FloatProperty(unit="AREA", description="Its texels' surface area")
     bounce: IntProperty(default=1, description="Which bounce of the sun's light it carried")
 
 
