@@ -338,8 +338,7 @@ def further_bounces(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
         claimed = 0
         if previous and number in previous and texels.count:
             on_source = ownership.claimed_texels(
-                texels.positions_m, texels.normals, texels.surface_area_m2,
-                *previous[number], limits,
+                texels.positions_m, texels.normals, previous[number], limits,
                 float(np.sqrt(np.median(texels.surface_area_m2))))
             claimed = int(on_source.sum())
             texels = texels.without(on_source)

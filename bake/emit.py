@@ -16,7 +16,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from . import light_models
+from . import light_models, ownership
 from .clustering import AggregateLights
 
 COLLECTION_NAME = "Indirect Spotlights"
@@ -58,10 +58,10 @@ class LightBatch:
     area_sides_m: np.ndarray | None = None
     """(k, 2) m, an area light's sides (a rectangle; refine.area_placement); None: a square
     of the cluster's area."""
-    source_extents: tuple[np.ndarray, np.ndarray] | None = None
-    """(depth_m (k,) m, turn (k,)): how far each cluster's texels lay from its light's plane
-    and direction (ownership.source_extents), recorded so that a re-bake finds them again;
-    None records zeros (the thesis's limits alone)."""
+    sources: ownership.ClusterSources | None = None
+    """Each cluster's extents and texel positions (world space), recorded so that a re-bake
+    finds its texels again (ownership.claimed_texels); None records none (the thesis's
+    nearest source within the thesis's limits)."""
     returned_share: np.ndarray | None = None
     """(k,) the share of each light's flux that lands back on its own surface
     (returning.py): a light with a share gets a return light, the same light turned round,
@@ -130,12 +130,11 @@ def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     return _protected(generated_lights(scene))
 
 
-def previous_sources(scene: bpy.types.Scene, bounce: int = 1) -> dict[str, tuple]:
-    """The previous bake's sources of one bounce per sun name: (positions (k, 3) m,
-    normals (k, 3), radii (k,) m, depths (k,) m, turns (k,), areas (k,) m², owned (k,)
-    bool), as ownership.claimed_texels takes them. Owned: the light was kept, edited or
-    deleted. A light and its return light share one record (one cluster's texels), listed
-    once."""
+def previous_sources(scene: bpy.types.Scene,
+                     bounce: int = 1) -> dict[str, ownership.Sources]:
+    """The previous bake's sources of one bounce per sun name. Owned: the light was kept,
+    edited or deleted. A light and its return light share one record (one cluster's
+    texels), listed once."""
     lights = generated_lights(scene)
     alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
     kept = set(_protected(lights))
@@ -147,12 +146,31 @@ def previous_sources(scene: bpy.types.Scene, bounce: int = 1) -> dict[str, tuple
         owned = ob is None or ob in kept
         place = (tuple(source.position_m), tuple(source.normal))
         found = rows.setdefault(source.sun.name, {})
+        seeds_m = _seeds_of(source)
         if place in found:
             owned = owned or found[place][-1]
-        found[place] = (*place, source.radius_m, source.depth_m, source.turn, source.area_m2,
-                        owned)
-    return {sun: tuple(np.array([row[i] for row in found.values()]) for i in range(7))
+            seeds_m = seeds_m if len(seeds_m) else found[place][6]
+        found[place] = (*place, source.radius_m, source.area_m2, source.depth_m, source.turn,
+                        seeds_m, owned)
+    return {sun: ownership.Sources(*(np.array([row[i] for row in found.values()])
+                                     for i in range(6)),
+                                   seeds_m=[row[6] for row in found.values()],
+                                   owned=np.array([row[7] for row in found.values()]))
             for sun, found in rows.items()}
+
+
+_SEEDS = "seeds_m"
+"""The ID property of a source record that holds its texels' positions (m_i x 3 float32,
+flattened), where it has more than one."""
+
+
+def _seeds_of(record) -> np.ndarray:
+    """(m, 3) float32 m, the texel positions a source record holds (none: (0, 3))."""
+    values = record.get(_SEEDS)
+    if values is None:
+        return np.zeros((0, 3), dtype=np.float32)
+    # A copy: a view would read freed memory once the records are cleared (emit).
+    return np.array(values, dtype=np.float32).reshape(-1, 3)
 
 
 def output_collection(scene: bpy.types.Scene) -> bpy.types.Collection:
@@ -277,15 +295,16 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         edges, sides = batch.edge_directions, batch.area_sides_m
         shares = (batch.returned_share if batch.returned_share is not None
                   else np.zeros(lights.count))
-        depths_m, turns = (batch.source_extents if batch.source_extents is not None
-                           else (np.zeros(lights.count), np.zeros(lights.count)))
+        records = batch.sources if batch.sources is not None else ownership.ClusterSources(
+            np.zeros(lights.count), np.zeros(lights.count),
+            [np.zeros((0, 3), np.float32)] * lights.count)
         for row in np.flatnonzero(flux_power_w > 0.0):
             size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
                                 if sides is not None else (float(sizes_m[row]), None))
             source = (batch.sun, lights.positions_m[row].tolist(),
                       lights.directions[row].tolist(), float(lights.radius_m[row]),
-                      float(depths_m[row]), float(turns[row]), float(lights.area_m2[row]),
-                      batch.bounce)
+                      float(records.depth_m[row]), float(records.turn[row]),
+                      float(lights.area_m2[row]), records.seeds_m[row], batch.bounce)
             share = float(shares[row])
             # The return light shares its light's place and record and follows it: emit
             # pairs the two (partner_id), and a re-bake keeps both or neither.
@@ -303,6 +322,8 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
                          float(lights.area_m2[row]), float(reach_m[row]), bool(shadows[row]),
                          batch.bounce, light_type, size_m, size_y_m, returns)
                 rows.append((light, source))
+                # Its texels' positions once per pair (previous_sources reads either record).
+                source = source[:7] + (source[7][:0], source[8])
     return rows
 
 
@@ -347,7 +368,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     alive = {ob.indirect_spotlight.bake_id for ob in existing}
     keep_ids = {ob.indirect_spotlight.bake_id for ob in protected}
     kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m,
-                     s.depth_m, s.turn, s.area_m2, s.bounce)
+                     s.depth_m, s.turn, s.area_m2, _seeds_of(s), s.bounce)
                     for s in settings.sources
                     if keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
     settings.sources.clear()
@@ -378,7 +399,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
 
 
 def _add_source(settings, bake_id, sun, position, normal, radius, depth_m, turn, area_m2,
-                bounce) -> None:
+                seeds_m, bounce) -> None:
     record = settings.sources.add()
     record.bake_id = bake_id
     record.sun = sun
@@ -388,6 +409,8 @@ def _add_source(settings, bake_id, sun, position, normal, radius, depth_m, turn,
     record.depth_m = depth_m
     record.turn = turn
     record.area_m2 = area_m2
+    if len(seeds_m):
+        record[_SEEDS] = np.ascontiguousarray(seeds_m, dtype=np.float32).ravel()
     record.bounce = bounce
 
 

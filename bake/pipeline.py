@@ -283,7 +283,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
         claimed = 0
         if sun.name in previous:
             on_source = ownership.claimed_texels(
-                rsm.positions_m, rsm.normals, rsm.surface_area_m2, *previous[sun.name],
+                rsm.positions_m, rsm.normals, previous[sun.name],
                 limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m),
                 rsm.texel_size_m)
             claimed = int(on_source.sum())
@@ -402,8 +402,9 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
             intensity=settings.bounce_intensity * sun.bounce_intensity, shadows=shadows,
             light_model=settings.light_model, clearance_m=clearance_m, edge_directions=edges,
             area_sides_m=sides, returned_share=returned,
-            source_extents=ownership.source_extents(local_m, rsm.normals, lights.labels,
-                                                    lights.positions_m, lights.directions)))
+            sources=ownership.cluster_sources(rsm.positions_m, rsm.normals, lights.labels,
+                                              lights.positions_m + rsm.origin_m,
+                                              lights.directions)))
         flux_texels += rsm.total_flux_w
         texels += rsm.texel_count
         sun_figures.append({"sun": sun.name, "texels": rsm.texel_count, "lights": lights.count,
@@ -426,7 +427,7 @@ def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: b
                                                shadows=item.shadows, bounce=item.bounce,
                                                clearance_m=None, edge_directions=None,
                                                area_sides_m=None, returned_share=None,
-                                               source_extents=ownership.source_extents(
+                                               sources=ownership.cluster_sources(
                                                    item.texels.positions_m,
                                                    item.texels.normals, item.lights.labels,
                                                    item.lights.positions_m,

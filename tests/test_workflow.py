@@ -11,7 +11,7 @@ import pytest
 
 import builders
 from indirect_spotlights.bake import emit
-from indirect_spotlights.bake.pipeline import bake, bake_steps
+from indirect_spotlights.bake.pipeline import BakeSettings, bake, bake_steps
 from indirect_spotlights.demo import cornell_box
 from indirect_spotlights.operators.bake import INDIRECT_SPOTLIGHTS_OT_bake
 
@@ -51,10 +51,10 @@ def test_hand_edits_and_keep_survive_a_rebake(baked):
         assert (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
                 ob.data.energy) == values
     # No doubling: the kept lights' texels were not emitted again, so the kept flux and the
-    # new flux add up to the full bake's (to the few per cent by which the previous clusters
-    # are recovered from their sources).
+    # new flux add up to the full bake's (the level is unchanged: every kept cluster's
+    # texels are found again from its record).
     after = _lights(baked)
-    np.testing.assert_allclose(_flux(after), total_before, rtol=0.05)
+    np.testing.assert_allclose(_flux(after), total_before, rtol=1e-6)
     assert baked.indirect_spotlights.last_texels < 42418
 
 
@@ -70,12 +70,40 @@ def test_deleted_light_stays_deleted_until_rebake_all(baked):
     after = _lights(baked)
     nearest = min(np.linalg.norm(np.array(ob.matrix_world.translation) - source) for ob in after)
     assert nearest > 0.05  # nothing was put back where the artist deleted
-    np.testing.assert_allclose(_flux(after) + victim_flux, total_before, rtol=0.05)
+    np.testing.assert_allclose(_flux(after) + victim_flux, total_before, rtol=1e-6)
 
     assert bpy.ops.indirect_spotlights.rebake_all() == {"FINISHED"}
     fresh = _lights(baked)
     assert len(fresh) == count and not any(emit.is_protected(ob) for ob in fresh)
     np.testing.assert_allclose(_flux(fresh), total_before, rtol=1e-6)
+
+
+@pytest.mark.parametrize("mode, model", [("adaptive", "AREA"), ("thesis", "SPOT")])
+def test_kept_lights_keep_exactly_their_texels_through_rebakes_and_a_reload(addon, tmp_path,
+                                                                             mode, model):
+    # Adaptive clusters have no shape the thesis's limits describe; each light's record
+    # holds its texels' positions, so a re-bake of the unchanged level leaves the kept lights
+    # exactly their own texels, also after the file was saved and opened again and after a
+    # second re-bake (which carries the kept records over).
+    cornell_box.build()
+    settings = BakeSettings(resolution=128, mode=mode, light_model=model)
+    bake(bpy.context, settings)
+    scene = bpy.context.scene
+    total_before = _flux(_lights(scene))
+    for ob in _lights(scene)[3::10]:
+        ob.indirect_spotlight.keep = True
+    kept_names = {ob.name for ob in emit.protected_lights(scene)}
+    first = bake(bpy.context, settings)
+    np.testing.assert_allclose(_flux(_lights(scene)), total_before, rtol=1e-6)
+    path = str(tmp_path / "level.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    second = bake(bpy.context, settings)
+    np.testing.assert_allclose(_flux(_lights(scene)), total_before, rtol=1e-6)
+    assert {ob.name for ob in emit.protected_lights(scene)} == kept_names
+    owned = [report.suns[0]["texels_owned_by_kept_lights"] for report in (first, second)]
+    assert owned[0] == owned[1] > 0
 
 
 def test_intensity_updates_lights_without_a_rebake(baked):
