@@ -8,6 +8,11 @@ clusters' texels left to them besides, as a share of the kept clusters' flux. Th
 unchanged, so a perfect claim reads 1.000 / 0.000. The first bake's labels and the re-bake's
 claim are observed by wrapping three of the pipeline's functions (nothing else changes).
 
+Then the same kept lights re-baked at a finer RSM (a preview at 128 kept in part, the final
+bake at 192 and 256): the flux the re-bake left to the kept lights over their own flux
+("claimed / kept"; the same surfaces sampled anew, so near 1 rather than 1), and the kept and
+new lights' flux against a fresh bake at that resolution ("total", 1 for no doubling).
+
 Run: .venv/bin/python benchmarks/rebake_claims.py [cornell interior outdoor samurai]
 (the .blend files from benchmarks/suite_blends.py, in out/suite/).
 """
@@ -83,6 +88,24 @@ def measure(path: str, mode: str, model: str, seen: dict) -> tuple[int, int, flo
     return lights.count, len(kept), found_w / flux_w[truth].sum(), extra_w / flux_w[truth].sum()
 
 
+def finer(path: str, mode: str, model: str, resolution: int) -> tuple[float, float]:
+    """(claimed / kept, total) of a re-bake at `resolution` after keeping every tenth light
+    of an RSM 128 bake."""
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    bake(bpy.context, BakeSettings(resolution=128, mode=mode, light_model=model))
+    for index, ob in enumerate(sorted(emit.generated_lights(scene), key=lambda ob: ob.name)):
+        if index % 10 == 3 and not ob.indirect_spotlight.returns:
+            ob.indirect_spotlight.keep = True
+    kept_w = sum(float(np.sum(ob.indirect_spotlight.flux_w))
+                 for ob in emit.protected_lights(scene))
+    settings = BakeSettings(resolution=resolution, mode=mode, light_model=model)
+    new_w = float(np.sum(bake(bpy.context, settings).flux_texels_w))
+    bpy.ops.wm.open_mainfile(filepath=path)
+    fresh_w = float(np.sum(bake(bpy.context, settings).flux_texels_w))
+    return (fresh_w - new_w) / kept_w, (new_w + kept_w) / fresh_w
+
+
 def main(argv: list[str]) -> int:
     indirect_spotlights.register()
     seen: dict = {}
@@ -94,6 +117,14 @@ def main(argv: list[str]) -> int:
             count, kept, found, extra = measure(path, mode, model, seen)
             print(f"{name:10s} {mode:8s} {model:5s}  {count:6d} {kept:5d}  {found:.3f}  {extra:.3f}",
                   flush=True)
+    print("\nkept at RSM 128, re-baked finer: claimed / kept, total")
+    for name in argv or ["cornell", "interior", "outdoor", "samurai"]:
+        path = os.path.join(ROOT, "out", "suite", f"{name}.blend")
+        for mode, model in (("adaptive", "AREA"), ("thesis", "SPOT")):
+            cells = [finer(path, mode, model, resolution) for resolution in (192, 256)]
+            print(f"{name:10s} {mode:8s} {model:5s}  " + "  ".join(
+                f"RSM {resolution}: {ratio:.3f}, {total:.4f}"
+                for resolution, (ratio, total) in zip((192, 256), cells)), flush=True)
     return 0
 
 
