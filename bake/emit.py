@@ -301,10 +301,7 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
         for row in np.flatnonzero(flux_power_w > 0.0):
             size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
                                 if sides is not None else (float(sizes_m[row]), None))
-            source = (batch.sun, lights.positions_m[row].tolist(),
-                      lights.directions[row].tolist(), float(lights.radius_m[row]),
-                      float(records.depth_m[row]), float(records.turn[row]),
-                      float(lights.area_m2[row]), records.seeds_m[row], batch.bounce)
+            seeds_m = records.seeds_m[row]
             share = float(shares[row])
             # The return light shares its light's place and record and follows it: emit
             # pairs the two (partner_id), and a re-bake keeps both or neither.
@@ -321,9 +318,13 @@ def _rows(batches: list[LightBatch]) -> list[tuple]:
                          (lights.flux_w[row] * part).tolist(), int(lights.texel_count[row]),
                          float(lights.area_m2[row]), float(reach_m[row]), bool(shadows[row]),
                          batch.bounce, light_type, size_m, size_y_m, returns)
+                source = (batch.sun, lights.positions_m[row].tolist(),
+                          lights.directions[row].tolist(), float(lights.radius_m[row]),
+                          float(records.depth_m[row]), float(records.turn[row]),
+                          float(lights.area_m2[row]), seeds_m, batch.bounce)
                 rows.append((light, source))
                 # Its texels' positions once per pair (previous_sources reads either record).
-                source = source[:7] + (source[7][:0], source[8])
+                seeds_m = seeds_m[:0]
     return rows
 
 

@@ -180,36 +180,18 @@ class _Rivals:
     def nearest(self, points_m: np.ndarray, normals: np.ndarray, seeds: np.ndarray,
                 cell_m: float) -> np.ndarray:
         """(p,) int64, the source of each point's nearest matching seed among `seeds`
-        (indices) within cell_m of it (and its source's reach), or -1. Points and seeds are
-        bucketed into cubic cells of edge cell_m, and each point is compared with the seeds
-        of its own cell and the 26 round it."""
+        (indices) within cell_m of it (and its source's reach), or -1: each point is compared
+        with the seeds of its own cell of edge cell_m and the 26 round it."""
         best_source = np.full(len(points_m), -1, dtype=np.int64)
         if len(points_m) == 0 or len(seeds) == 0:
             return best_source
         best_distance2 = np.full(len(points_m), np.inf)
-        seeds_m = self.seeds_m[seeds]
-        low_m = np.minimum(points_m.min(axis=0), seeds_m.min(axis=0))
-        seed_cells = np.floor((seeds_m - low_m) / cell_m).astype(np.int64) + 1
-        point_cells = np.floor((points_m - low_m) / cell_m).astype(np.int64) + 1
-        dims = np.maximum(seed_cells.max(axis=0), point_cells.max(axis=0)) + 2
-
-        def key(cells):
-            return (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-
-        seed_keys = key(seed_cells)
-        order = np.argsort(seed_keys, kind="stable")
-        sorted_keys = seed_keys[order]
+        index = CellIndex(self.seeds_m[seeds], cell_m)
         for offset in _NEIGHBOURS:
-            wanted = key(point_cells + offset)
-            low = np.searchsorted(sorted_keys, wanted, side="left")
-            counts = np.searchsorted(sorted_keys, wanted, side="right") - low
-            total = int(counts.sum())
-            if total == 0:
+            point, nearby = index.pairs_near(points_m, offset)
+            if len(point) == 0:
                 continue
-            point = np.repeat(np.arange(len(points_m)), counts)
-            first = np.cumsum(counts) - counts
-            seed = seeds[order[np.repeat(low, counts) + np.arange(total)
-                               - np.repeat(first, counts)]]
+            seed = seeds[index.order[nearby]]
             source = self.seed_source[seed]
             offset_m = points_m[point] - self.seeds_m[seed]
             distance2 = np.einsum("ij,ij->i", offset_m, offset_m)

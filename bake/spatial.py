@@ -118,3 +118,21 @@ class CellIndex:
         # Concatenated ranges [start, start + length) without a Python loop: a running count
         # shifted by each range's start less the points before it.
         return np.arange(total) + np.repeat(starts + lengths - np.cumsum(lengths), lengths)
+
+    def pairs_near(self, points_m: np.ndarray,
+                   offset=(0, 0, 0)) -> tuple[np.ndarray, np.ndarray]:
+        """Every (query, indexed point) pair of the query points_m (q, 3) m with the indexed
+        points in the cell `offset` (3 ints) cells from the query's own: (query rows (p,),
+        sorted-order indices (p,)), both int64. Over the 27 offsets of -1..1 a query meets
+        every indexed point within one cell edge of it, and some farther."""
+        cells = self._cells(np.asarray(points_m, dtype=np.float64)) + np.asarray(offset)
+        inside = np.all((cells >= 0) & (cells < self._dims), axis=1)
+        rows = np.flatnonzero(inside)
+        keys = self._key(cells[rows])
+        starts = np.searchsorted(self._sorted_keys, keys, side="left")
+        lengths = np.searchsorted(self._sorted_keys, keys, side="right") - starts
+        total = int(lengths.sum())
+        if total == 0:
+            return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+        return (np.repeat(rows, lengths),
+                np.arange(total) + np.repeat(starts + lengths - np.cumsum(lengths), lengths))

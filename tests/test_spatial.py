@@ -181,3 +181,21 @@ def test_indices_near_holds_every_point_within_the_radius(seed, offset, extent, 
         if len(got):  # only the cells the radius reaches: within radius + a cell diagonal
             farthest = np.abs(points[original] - query).max()
             assert farthest <= radius + cell * (1.0 + 1e-9)
+
+
+def test_pairs_near_meet_every_point_within_one_cell_of_each_query():
+    rng = np.random.default_rng(11)
+    points = rng.uniform(-3.0, 3.0, size=(400, 3))
+    # Queries inside the points' extent and beyond it on every side.
+    queries = rng.uniform(-4.5, 4.5, size=(300, 3))
+    index = CellIndex(points, 0.7)
+    found = set()
+    offsets = np.stack(np.meshgrid(*[(-1, 0, 1)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    for offset in offsets:
+        rows, nearby = index.pairs_near(queries, offset)
+        pairs = list(zip(rows.tolist(), index.order[nearby].tolist()))
+        assert len(pairs) == len(set(pairs)) and not found & set(pairs)  # each pair once
+        found |= set(pairs)
+    distance = np.linalg.norm(queries[:, None, :] - points[None, :, :], axis=2)
+    within = {(q, p) for q, p in zip(*np.nonzero(distance <= 0.7))}
+    assert within <= found
