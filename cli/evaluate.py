@@ -53,7 +53,8 @@ def _summary(evaluation) -> str:
         text += (f"; one light per texel: error "
                  f"{evaluation.per_texel.cycles.error.block_relative_l1:.1%}")
     if baked.eevee is not None and baked.eevee.error is not None:
-        text += f"; EEVEE error {baked.eevee.error.block_relative_l1:.1%}"
+        text += (f"; EEVEE error {baked.eevee.error.block_relative_l1:.1%}, "
+                 f"{baked.eevee.energy_vs_cycles:.3f} of Cycles' light")
     return text
 
 

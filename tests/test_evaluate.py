@@ -90,6 +90,10 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
     # capture.make_black.)
     assert baked["eevee"]["error"]["energy_ratio"] == pytest.approx(
         baked["cycles"]["error"]["energy_ratio"], rel=0.15)
+    # Away from the image's edge (where Cycles' pixel filter sees beyond the frame and
+    # EEVEE's does not) the two engines carry the same light to 5%. A reach cut at the
+    # level's diagonal had EEVEE fade 10% of the box's light away (docs/accuracy.md).
+    assert baked["eevee"]["energy_vs_cycles"] == pytest.approx(1.0, abs=0.05)
 
     expected = {"side_by_side", "eevee", "difference_baked", "difference_per_texel",
                 "difference_baked_vs_per_texel", "difference_truth_noise", "difference_eevee"}

@@ -11,6 +11,7 @@ import numpy as np
 import builders
 from indirect_spotlights import cli
 from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.core import reach as reach_module
 from indirect_spotlights.bake.core.scene_decisions import fixed_effects
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
@@ -76,14 +77,17 @@ def test_every_light_gets_its_own_bounded_reach(empty_scene):
     distances = np.array([ob.data.cutoff_distance for ob in lights])
     assert all(ob.data.use_custom_distance for ob in lights)
     # Blender stores the distance in single precision.
-    assert np.all(distances <= reach["diagonal_m"] * (1 + 1e-6))
+    whole_level_m = reach_module.FADE_MARGIN * reach["diagonal_m"]
+    assert np.all(distances <= whole_level_m * (1 + 1e-6))
     assert np.all(distances >= reach["min_m"] * (1 - 1e-6)) and reach["min_m"] > 0
     assert reach["estimated_loss"] <= 0.01
     with fixed_effects("reach"):
         fixed = bake(bpy.context, BakeSettings(resolution=64))
     assert not any(d["effect"] == "reach" for d in fixed.decisions)
     everywhere = {round(ob.data.cutoff_distance, 3) for ob in emit.generated_lights(empty_scene)}
-    assert everywhere == {round(reach["diagonal_m"], 3)}
+    # Fixed, every light reaches so far that EEVEE's fade keeps 97.5% of its light at the
+    # far end of the level.
+    assert everywhere == {round(whole_level_m, 3)}
 
 
 def test_a_faint_patch_is_merged_into_its_neighbours_keeping_the_flux(empty_scene):

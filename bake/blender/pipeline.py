@@ -17,7 +17,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from ..core import (bounce, clustering, estimate, framing, landing, ownership, refine,
+from ..core import (bounce, clustering, estimate, framing, landing, ownership, reach, refine,
                     scene_decisions, threads)
 from ..core.decisions import Decision
 from ..core.errors import BakeError, BakeInputError
@@ -280,7 +280,8 @@ def _further_bounces(inputs: _Inputs, sun: capture.Sun, rsm, solved: SunLights,
     sun_batch = baked.batches[-1]
     # Further bounces' lights reach across the level (their reach is not decided).
     baked.batches.extend(dataclasses.replace(
-        sun_batch, lights=item.lights, reach_m=inputs.level.reach_m, shadows=item.shadows,
+        sun_batch, lights=item.lights, reach_m=reach.whole_level_m(inputs.level.reach_m),
+        shadows=item.shadows,
         bounce=item.bounce, clearance_m=None, edge_directions=None, area_sides_m=None,
         returned_share=None,
         sources=ownership.cluster_sources(item.texels.positions_m, item.texels.normals,

@@ -14,11 +14,12 @@ shade that the RSM does not see):
   (receivers darker than DARK_RECEIVER of the median box point count as that bright; each light
   counts as a disk of its cluster's radius, so a receiver next to it stays finite);
   its custom distance is FADE_MARGIN x the farthest such receiver, so EEVEE's fade keeps
-  97.5% of its light there, bounded to [the light's own radius + the distance limit, the
-  level's diagonal];
+  97.5% of its light there, bounded to [the light's own radius + the distance limit,
+  whole_level_m: FADE_MARGIN x the level's diagonal];
 * many lights each below f of the level still add up (on an open ground their number grows
   with distance), so f is the largest of REACH_FRACTIONS whose cut-offs take at most
-  MAX_LOSS of the bounce light at the lit texels, and at most that at the box points.
+  MAX_LOSS of the bounce light at the lit texels, and at most that at the box points,
+  against the light of lights that are not cut off at all.
 In a closed room every light gives a real share of the light on the far walls, so the
 lights reach across it; on open ground a far light is one of many and stops earlier.
 
@@ -63,6 +64,13 @@ NEGLIGIBLE_SHARE = 0.01
 (the lights within one distance limit facing within the direction limit)."""
 
 
+def whole_level_m(diagonal_m: float) -> float:
+    """The custom distance (m) at which EEVEE's fade keeps 97.5% of a light's light at the
+    far end of the level: a reach of the diagonal itself would fade a light to nothing
+    there, and by 20% halfway across a closed room (measured in EEVEE: docs/accuracy.md)."""
+    return FADE_MARGIN * float(diagonal_m)
+
+
 def _mean_channel(flux_w: np.ndarray) -> np.ndarray:
     return np.asarray(flux_w, dtype=np.float64).mean(axis=1)
 
@@ -82,7 +90,8 @@ def box_receivers(corners_m: np.ndarray, inset: float = 0.01) -> np.ndarray:
 @dataclass(frozen=True)
 class Reach:
     """distance_m : (k,) EEVEE custom distance of each light, metres. fraction : the fraction
-    of the local level used (0: no fraction met MAX_LOSS, every light reaches the diagonal).
+    of the local level used (0: no fraction met MAX_LOSS, every light reaches
+    whole_level_m).
     loss : the larger share of the bounce light that the cut-offs take from the lit texels
         or from the box points (no occlusion counted).
     receivers : how many receivers judged it."""
@@ -125,8 +134,7 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
     box_points_m : (b, 3) omnidirectional receivers in the lights' frame (box_receivers; at
         most LOSS_RECEIVERS of them, evenly spaced, are used).
     distance_limit_m : the matching distance limit (the cluster scale, for the lower bound).
-    diagonal_m : the level's bounding-box diagonal (the upper bound, every light's distance
-        before).
+    diagonal_m : the level's bounding-box diagonal (whole_level_m of it is the upper bound).
     """
     k = lights.count
     step = max(1, len(texels_m) // LOSS_RECEIVERS)
@@ -136,9 +144,10 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
                texel_normals[::step]), (box_points_m, None)]
     groups = [(points, normals) for points, normals in groups if len(points)]
     receivers = sum(len(points) for points, _ in groups)
-    diagonal = np.full(k, float(diagonal_m))
+    whole_m = whole_level_m(diagonal_m)
+    whole = np.full(k, whole_m)
     if k == 0 or receivers == 0:
-        return Reach(diagonal, 0.0, 0.0, receivers)
+        return Reach(whole, 0.0, 0.0, receivers)
     chunk = max(1, 2_000_000 // receivers)
     columns = [slice(start, start + chunk) for start in range(0, k, chunk)]
     soft_m = np.maximum(lights.radius_m, SOFT_LIMIT_FRACTION * distance_limit_m)
@@ -159,12 +168,12 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
                 cache[number] = found
             yield found
 
-    level = np.zeros(receivers)  # irradiance from every light, reaching the diagonal
-    for _, irradiance, distance in contributions():
-        level += (irradiance * _fade(distance, diagonal_m)).sum(axis=1)
+    level = np.zeros(receivers)  # irradiance from every light, not cut off
+    for _, irradiance, _ in contributions():
+        level += irradiance.sum(axis=1)
     total = float(level.sum())
     if total <= 0.0:
-        return Reach(diagonal, 0.0, 0.0, receivers)
+        return Reach(whole, 0.0, 0.0, receivers)
     fractions = np.array(REACH_FRACTIONS)
     farthest = np.zeros((len(fractions), k))
     boxes = level[receivers - len(box_points_m):] if len(box_points_m) else level
@@ -173,8 +182,8 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
         for row, fraction in enumerate(fractions):
             needed = irradiance >= fraction * floor
             farthest[row, column] = np.where(needed, distance, 0.0).max(axis=0)
-    low = np.minimum(lights.radius_m + distance_limit_m, diagonal_m)
-    cutoffs = np.clip(FADE_MARGIN * farthest, low, diagonal_m)
+    low = np.minimum(lights.radius_m + distance_limit_m, whole_m)
+    cutoffs = np.clip(FADE_MARGIN * farthest, low, whole_m)
     cut = np.zeros((len(fractions), receivers))
     for column, irradiance, distance in contributions():
         for row in range(len(fractions)):
@@ -192,7 +201,7 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
     for row, fraction in enumerate(fractions):
         if losses[row] <= MAX_LOSS:
             return Reach(cutoffs[row], float(fraction), float(losses[row]), receivers)
-    return Reach(diagonal, 0.0, 0.0, receivers)
+    return Reach(whole, 0.0, 0.0, receivers)
 
 
 def _neighbours(lights: AggregateLights, rows: slice, distance_limit_m: float,

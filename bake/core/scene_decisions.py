@@ -174,9 +174,10 @@ def _distance_decision(found: reach.Reach, diagonal_m: float, sun_name: str) -> 
                f"loss {found.loss:.1%} of the light on the level's surfaces")
     else:
         why = (f"no fraction of the local level kept the estimated loss under "
-               f"{reach.MAX_LOSS:.0%}: every light reaches the level's diagonal")
+               f"{reach.MAX_LOSS:.0%}: every light reaches {reach.FADE_MARGIN:g}x the level's "
+               "diagonal")
     return Decision(
-        "reach", f"median {np.median(distance):.3g} m of {diagonal_m:.3g} m"
+        "reach", f"median {np.median(distance):.3g} m (level diagonal {diagonal_m:.3g} m)"
         if len(distance) else "no lights", why,
         {"fraction_of_local_level": found.fraction, "estimated_loss": round(found.loss, 5),
          "receivers": found.receivers,

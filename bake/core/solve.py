@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import (area_lights, clustering, covered, estimate, landing, light_models, refine,
+from . import (area_lights, clustering, covered, estimate, landing, light_models, reach, refine,
                returning, scene_decisions, shadows)
 from .clustering import AggregateLights
 from .errors import BakeError
@@ -63,7 +63,8 @@ class AreaShape:
 class SunLights:
     """One sun's solved lights, positions relative to the RSM's origin_m.
 
-    reach_m : each light's reach, (k,) m, or the level's diagonal for all.
+    reach_m : each light's reach (EEVEE's custom distance), (k,) m, or one for all
+        (reach.whole_level_m).
     shadows : (k,) bool, the lights that cast shadows.
     area : the rectangles of AREA lights; None for spots.
     returned_share : (k,) share of each light's flux given to its return light; None: none.
@@ -196,7 +197,7 @@ def _shaped_steps(rsm, settings, limits, level, sun_color, steering, history):
     lights = yield from clustered_steps(rsm, settings, limits, sun_color, found, steering,
                                         history, history[0] if history else None)
     local_m = rsm.positions_m - rsm.origin_m
-    reach_m = level.reach_m
+    reach_m = reach.whole_level_m(level.reach_m)
     # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
     if not scene_decisions.is_fixed("reach") and settings.mode != "texel" and lights.count:
         before = lights.count

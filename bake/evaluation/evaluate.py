@@ -109,7 +109,9 @@ class Truth:
 @dataclass
 class LightsRender:
     """One render of the generated lights alone; `image` (h, w, 3) float32 DiffDir pass.
-    noise: this render against a second one of another seed (Cycles, if asked for)."""
+    noise: this render against a second one of another seed (Cycles, if asked for).
+    energy_vs_cycles: EEVEE's light over Cycles' light of the same lights, away from the
+    image's edge (metrics.inner_energy_ratio); None for Cycles."""
 
     engine: str
     image: np.ndarray | None
@@ -117,13 +119,15 @@ class LightsRender:
     error: metrics.Comparison | None = None
     noise: metrics.Comparison | None = None
     skipped: str = ""
+    energy_vs_cycles: float | None = None
 
     def as_dict(self, truth: Truth) -> dict:
         if self.skipped:
             return {"engine": self.engine, "skipped": self.skipped}
         return {"engine": self.engine, "seconds": self.seconds, "error": self.error.as_dict(),
                 "within_truth_noise": self.error.within(truth.noise),
-                "render_noise": self.noise.as_dict() if self.noise else None}
+                "render_noise": self.noise.as_dict() if self.noise else None,
+                "energy_vs_cycles": self.energy_vs_cycles}
 
 
 @dataclass
@@ -385,6 +389,9 @@ def _bake_and_render_steps(temp: bpy.types.Scene, layer_name: str,
             yield 0.85
         eevee_render = (render_lights(temp, layer_name, "EEVEE", truth, settings, directory)
                         if eevee else None)
+        if eevee_render is not None and eevee_render.image is not None:
+            eevee_render.energy_vs_cycles = metrics.inner_energy_ratio(
+                eevee_render.image, cycles.image, truth.mask)
     finally:
         steps.close()
         _remove_baked(temp)

@@ -120,6 +120,24 @@ def compare(estimate: np.ndarray, reference: np.ndarray, mask: np.ndarray,
     )
 
 
+FRAME_PX = 2
+"""Pixels at the image's edge left out of inner_energy_ratio. Cycles' pixel filter takes
+samples beyond the frame and EEVEE's film does not, so the two engines disagree there on
+the same lights: on the Cornell box at 64 px the outermost pixel holds 2% of Cycles'
+light and almost none of EEVEE's (docs/accuracy.md)."""
+
+
+def inner_energy_ratio(image: np.ndarray, reference: np.ndarray, mask: np.ndarray,
+                       frame_px: int = FRAME_PX) -> float:
+    """sum(image) / sum(reference), images (h, w, 3), over the masked pixels (mask (h, w))
+    at least frame_px from the image's edge; NaN where the reference holds no light there."""
+    inner = np.zeros_like(np.asarray(mask, dtype=bool))
+    inner[frame_px:inner.shape[0] - frame_px, frame_px:inner.shape[1] - frame_px] = True
+    inner &= np.asarray(mask, dtype=bool)
+    total = float(np.asarray(reference)[inner].sum())
+    return float(np.asarray(image)[inner].sum()) / total if total > 0.0 else float("nan")
+
+
 def display_scale(reference: np.ndarray, mask: np.ndarray, percentile: float = 99.0) -> float:
     """One exposure for every picture of a comparison: the given percentile of the
     reference's brightest channel over the masked pixels maps to 1 (1 if there is none)."""

@@ -111,7 +111,8 @@ def test_lights_of_two_far_apart_courtyards_do_not_reach_each_other():
     found = reach.light_reach(lights, lights.positions_m, lights.directions, receivers,
                               distance_limit_m=1.0, diagonal_m=110.5)
     assert found.fraction in reach.REACH_FRACTIONS and found.loss <= reach.MAX_LOSS
-    assert np.all(found.distance_m >= 1.0) and np.all(found.distance_m <= 110.5)
+    assert np.all(found.distance_m >= 1.0)
+    assert np.all(found.distance_m <= reach.whole_level_m(110.5))
     assert np.all(found.distance_m < 80.0)  # none reaches the other courtyard
     cut = reach.spot_irradiance_w_m2(receivers, None, lights, found.distance_m)
     full = reach.spot_irradiance_w_m2(receivers, None, lights)
@@ -128,6 +129,12 @@ def test_lights_in_a_closed_room_reach_its_far_wall():
                               distance_limit_m=1.0, diagonal_m=11.2)
     far_wall_m = 10.0 - patch[:, 0]
     assert np.all(found.distance_m >= far_wall_m)
+    # EEVEE's fade keeps the light on the far wall: a reach capped at the diagonal faded it
+    # to a third there, and took 10% of the light in the Cornell box's EEVEE render.
+    receivers = reach.box_receivers(room)
+    cut = reach.spot_irradiance_w_m2(receivers, None, lights, found.distance_m)
+    full = reach.spot_irradiance_w_m2(receivers, None, lights)
+    assert cut.sum() >= 0.97 * full.sum() and np.all(cut >= 0.9 * full)
 
 
 def test_box_receivers_lie_on_their_box():
