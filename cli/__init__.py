@@ -123,14 +123,29 @@ def _add_bake_setting_options(bake) -> None:
                            f"it left out ({_SCENE})")
 
 
+LIGHTS_FOR = {"game": "spot", "render": "area"}
+"""--lights-for: where the lights will be used, and the light model that serves it."""
+
+
+class _LightsFor(argparse.Action):
+    """--lights-for game|render: stores the light model it stands for (LIGHTS_FOR)."""
+
+    def __call__(self, parser, namespace, value, option_string=None):
+        setattr(namespace, self.dest, LIGHTS_FOR[value])
+
+
 def _add_light_model_options(parser, from_scene: bool) -> None:
-    """--light-model and --error-target: the scene's settings where not given (bake), or
-    spot and 0 (evaluate)."""
-    parser.add_argument("--light-model", choices=("spot", "area"),
-                        default=None if from_scene else "spot",
-                        help=f"light of each cluster: 180-degree spot or a rectangular area "
-                             f"light of the cluster's area "
-                             f"({_SCENE if from_scene else 'default: spot'})")
+    """--lights-for (or --light-model) and --error-target: the scene's settings where not
+    given (bake), or spot and 0 (evaluate)."""
+    model = parser.add_mutually_exclusive_group()
+    model.add_argument("--lights-for", dest="light_model", choices=tuple(LIGHTS_FOR),
+                       action=_LightsFor, default=None if from_scene else "spot",
+                       help=f"game: spot lights, which export to glTF and game engines; "
+                            f"render: area lights, closest to Cycles' bounce in Blender's "
+                            f"renders ({_SCENE if from_scene else 'default: game'})")
+    model.add_argument("--light-model", choices=tuple(LIGHTS_FOR.values()),
+                       default=None if from_scene else "spot",
+                       help="the same by the lights' kind: spot (game) or area (render)")
     parser.add_argument("--error-target", type=float, default=None if from_scene else 0.0,
                         help=f"adaptive mode: stop adding lights once the estimated error "
                              f"against one light per texel is this fraction, 0 spends the "

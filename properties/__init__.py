@@ -24,12 +24,14 @@ from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
 
 _DEFAULT_LIMITS = MatchLimits()
-_MODE_ITEMS = [("thesis", "Clustered", "Groups neighboring surfaces that face the same way "
-                                        "and share a color into few lights"),
+_MODE_ITEMS = [("adaptive", "Adaptive", "Spends the light budget (2% of the samples if 0) where "
+                                        "the bounce light is least faithful: the best lights "
+                                        "for the count, spots or area lights"),
+               ("thesis", "Clustered", "The method this add-on started from: "
+                                       "groups neighboring surfaces that face the same way "
+                                       "and share a color into few lights"),
                ("texel", "Reference", "One light for every sample of the sun's view: the most "
-                                      "faithful, and tens of thousands of lights"),
-               ("adaptive", "Adaptive", "Spends the light budget (2% of the samples if 0) where "
-                                        "the bounce light is least faithful")]
+                                      "faithful, and tens of thousands of lights")]
 _HIDDEN = {"HIDDEN"}  # a record of the bake or the evaluation, not a setting
 
 
@@ -146,17 +148,18 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                     "you")
     mode: EnumProperty(
         name="Mode",
-        items=_MODE_ITEMS, default="thesis",
+        items=_MODE_ITEMS, default="adaptive",
         description="How the bounce light becomes lights")
     light_model: EnumProperty(
-        name="Light Model",
-        items=[("SPOT", "Spot", "A 180° spot just off the surface; exports to glTF and game "
-                                "engines"),
-               ("AREA", "Area", "A rectangle as large as the surface it stands for: closer to "
-                                "the path-traced bounce in Blender's renders; glTF has no "
-                                "area lights")],
+        name="Lights For",
+        items=[("SPOT", "Game Engine", "Spot lights (180° spots just off their surfaces): "
+                                       "they export to glTF and game engines"),
+               ("AREA", "Blender Renders", "Area lights as large as the surfaces they stand "
+                                           "for: the closest to Cycles' own bounce in "
+                                           "Blender's renders; glTF has no area lights")],
         default="SPOT",
-        description="What kind of light each bounce light is")
+        description="Where the bounce lights will be used: spot lights for a game engine, "
+                    "area lights for Blender's renders")
     diffuse_only: BoolProperty(
         name="Diffuse Only", default=True,
         description="Bounce lights light only diffuse surfaces: no sharp highlights on glossy "

@@ -141,8 +141,11 @@ def test_the_command_line_takes_the_bounce_settings(empty_scene, tmp_path, capsy
     cornell_box.build()
     path, output = str(tmp_path / "box.blend"), str(tmp_path / "baked.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
-    assert cli.run(["bake", path, "--output", output, "--resolution", "32",
-                    "--max-bounces", "2", "--bounce-threshold", "0.01"], open_file=True) == 0
+    # Adaptive, the default: its further bounces cluster as the thesis does (they have no
+    # landing rays to steer splits; this raised a ValueError before).
+    assert cli.run(["bake", path, "--output", output, "--resolution", "32", "--mode",
+                    "adaptive", "--max-bounces", "2", "--bounce-threshold", "0.01"],
+                   open_file=True) == 0
     assert "decided bounce 2: simulated" in capsys.readouterr().err
     assert cli.run(["bake", path, "--output", output, "--max-bounces", "7"],
                    open_file=True) == cli.EXIT_USAGE

@@ -38,7 +38,8 @@ def _check_report(path, output):
     assert len(report["flux_texels_w"]) == 3 and len(report["flux_lights_w"]) == 3
     np.testing.assert_allclose(report["flux_lights_w"], report["flux_texels_w"], rtol=1e-6)
     assert set(report["seconds"]) == {"capture", "cluster", "emit", "estimate", "total"}
-    assert report["settings"]["resolution"] == 256 and report["settings"]["mode"] == "thesis"
+    # The scene's defaults: adaptive spots at 256.
+    assert report["settings"]["resolution"] == 256 and report["settings"]["mode"] == "adaptive"
     assert report["blender_version"] == bpy.app.version_string
     assert report["output"] == output
     return report
@@ -267,4 +268,19 @@ def test_fixed_is_not_an_option(addon, tmp_path, capsys):
     assert cli.run(["bake", path, "--output", output, "--fixed", "colour"],
                    open_file=True) == cli.EXIT_USAGE
     _one_error_line(capsys, "unrecognized arguments: --fixed colour")
+    assert not os.path.exists(output)
+
+
+def test_lights_for_chooses_the_light_model_and_takes_no_second_choice(addon, tmp_path,
+                                                                        capsys):
+    """--lights-for game|render is the panel's Lights For (the stored one here: area)."""
+    path = _level_with_stored_settings(tmp_path, engine="CYCLES", resolution=32)
+    report = _bake_report(path, tmp_path, "--lights-for", "game")
+    assert report["settings"]["light_model"] == "SPOT"
+    lights = [ob for ob in bpy.data.objects if ob.type == "LIGHT" and ob.data.type == "SPOT"]
+    assert len(lights) >= report["lights"] > 0
+    output = str(tmp_path / "never.blend")
+    assert cli.run(["bake", path, "--output", output, "--lights-for", "render",
+                    "--light-model", "spot"], open_file=True) == cli.EXIT_USAGE
+    _one_error_line(capsys, "not allowed with argument")
     assert not os.path.exists(output)

@@ -33,6 +33,10 @@ def baked(empty_scene):
                    rgb=(0.1, 0.6, 0.2))
     builders.sun(empty_scene, strength=3.0)
     empty_scene.indirect_spotlights.resolution = 32
+    # The two planes light nothing but the sky, so the adaptive mode (the default, judged
+    # where the bounce light lands) rightly spends one light on them; the thesis gives each
+    # colour its own.
+    empty_scene.indirect_spotlights.mode = "thesis"
     assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
     return empty_scene
 

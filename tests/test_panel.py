@@ -122,12 +122,13 @@ def _report(**changes):
     return BakeReport(**fields)
 
 
-def test_the_top_shows_the_sun_a_preset_the_bake_button_and_one_result_line(empty_scene):
+def test_the_top_shows_what_the_lights_are_for_the_sun_a_preset_and_the_bake_button(
+        empty_scene):
     top = draw(panel.VIEW3D_PT_indirect_spotlights)
     assert top.explained() == []  # nothing baked: no result line
     settings = _baked_level(empty_scene)
     top = draw(panel.VIEW3D_PT_indirect_spotlights)
-    assert top.props() == ["sun", "volume", "preset"]
+    assert top.props() == ["light_model", "sun", "volume", "preset"]
     assert top.operators()[0] == "indirect_spotlights.bake"
     ((line, topic),) = top.explained()
     lights = len(emit.generated_lights(empty_scene))
@@ -166,12 +167,12 @@ def test_the_sub_panels_hold_their_settings(empty_scene):
                                          "color", "depth_m"]
     assert drawn["Bounces"].props() == ["max_bounces", "bounce_threshold", "bounce_intensity"]
     lights = drawn["Lights"].props()
-    assert {"mode", "light_model", "light_budget", "shadows", "drop_outside"} <= set(lights)
+    assert {"mode", "light_budget", "shadows", "drop_outside"} <= set(lights)
     assert ("diffuse_only" in lights) == hasattr(empty_scene.indirect_spotlights,
                                                  "diffuse_only")
-    assert "error_target" not in lights
-    empty_scene.indirect_spotlights.mode = "adaptive"
-    assert "error_target" in draw(panel.VIEW3D_PT_indirect_spotlights_lights).props()
+    assert "error_target" in lights  # adaptive, the default
+    empty_scene.indirect_spotlights.mode = "thesis"
+    assert "error_target" not in draw(panel.VIEW3D_PT_indirect_spotlights_lights).props()
     assert {"indirect_spotlights.rebake_all", "indirect_spotlights.clear",
             "indirect_spotlights.select"} <= set(drawn["Results"].operators())
     assert drawn["Evaluate"].operators() == ["indirect_spotlights.evaluate"]

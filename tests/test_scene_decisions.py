@@ -149,7 +149,8 @@ def test_decisions_reach_the_command_line_and_its_json(empty_scene, tmp_path, ca
     bpy.ops.wm.save_as_mainfile(filepath=path)
     report_path = str(tmp_path / "r.json")
     code = cli.run(["bake", path, "--output", str(tmp_path / "out.blend"), "--json",
-                    report_path, "--resolution", "48", "--drop-outside", "--shadows", "auto"],
+                    report_path, "--resolution", "48", "--drop-outside", "--shadows", "auto",
+                    "--mode", "thesis"],  # the colour test is the thesis's
                    open_file=True)
     assert code == 0
     err = capsys.readouterr().err

@@ -155,6 +155,9 @@ def test_automatic_shadows_only_lights_whose_light_would_pass_through(empty_scen
     bpy.ops.mesh.primitive_cube_add(size=1.0, location=(-1.5, 0.0, 0.5))
     builders.sun(empty_scene, direction=(-0.3, 0.2, -1.0))
     empty_scene.indirect_spotlights.shadows = "AUTO"
+    # The thesis's few large lights all reach past the screen. (Adaptive's many small ones
+    # reach less far, and some in front of the screen stop before anything behind it.)
+    empty_scene.indirect_spotlights.mode = "thesis"
     bpy.ops.indirect_spotlights.bake()
     lights = emit.generated_lights(empty_scene)
     shadowed = [ob for ob in lights if ob.data.use_shadow]

@@ -1,8 +1,9 @@
 """Sidebar panel (tab "Indirect") with its sub-panels, and the source data on a generated
 light's own panel.
 
-The top holds what a bake needs (the sun, the bake volume, a quality preset, the button) and
-one line on its result; the rest sits in sub-panels, closed until opened. Drawing reads only
+The top holds what a bake needs (what the lights are for, the sun, the bake volume, a quality
+preset, the button) and one line on its result; the rest sits in sub-panels, closed until
+opened. Drawing reads only
 what the scene's settings store: the last bake's figures (store_report) and the light counts
 that properties/ keeps up to date when lights change, never the scene's objects, so the panel
 draws as fast with 10,000 generated lights as with none (benchmarks/panel_draw.py,
@@ -178,6 +179,7 @@ class VIEW3D_PT_indirect_spotlights(_Sidebar, bpy.types.Panel):
         layout.use_property_decorate = False
         settings = context.scene.indirect_spotlights
         column = layout.column()
+        column.prop(settings, "light_model")
         column.prop(settings, "sun")
         column.prop(settings, "volume")
         column.prop(settings, "preset")
@@ -243,7 +245,6 @@ class VIEW3D_PT_indirect_spotlights_lights(_SubPanel, bpy.types.Panel):
         column.prop(settings, "mode")
         if settings.mode == "adaptive":
             column.prop(settings, "error_target")
-        column.prop(settings, "light_model")
         column.prop(settings, "light_budget")
         column.prop(settings, "shadows")
         if hasattr(settings, "diffuse_only"):

@@ -253,7 +253,8 @@ class BounceRequest:
     first_albedo : flux-weighted albedo of the sun-lit texels (bounce.flux_weighted_albedo).
     offset_m : the RSM's texel size (m): how far the lights stand off their surfaces.
     resolution : the RSM's; each panoramic render is resolution x resolution / 2 pixels.
-    mode, limits, shadows : the clustering mode, matching limits and shadow mode of the bake.
+    mode, limits, shadows : the clustering mode (clustering.MODES: an adaptive bake's further
+        bounces cluster as the thesis does), matching limits and shadow mode of the bake.
     threshold : the share of the first bounce's light below which a bounce is skipped.
     previous : {bounce: ownership sources} of this sun's lights of earlier bakes, whose kept
         or deleted lights own their texels.

@@ -270,10 +270,13 @@ def _further_bounces(inputs: _Inputs, sun: capture.Sun, rsm, solved: SunLights,
             found = emit.previous_sources(inputs.scene, bounce=number).get(sun.name)
             if found is not None:
                 previous[number] = found
+    # The error-driven splits of an adaptive bake steer by the RSM's landing rays, which a
+    # further bounce's panoramic texels do not have: they cluster by the thesis's limits.
+    mode = settings.mode if settings.mode in clustering.MODES else "thesis"
     request = bounce_capture.BounceRequest(
         sun.name, solved.lights.shifted(rsm.origin_m),
         bounce.flux_weighted_albedo(rsm.flux_w, albedo), rsm.texel_size_m, solved.limits,
-        settings.resolution, settings.mode, settings.max_bounces, settings.bounce_threshold,
+        settings.resolution, mode, settings.max_bounces, settings.bounce_threshold,
         settings.shadows, previous, name_the_sun=len(inputs.suns) > 1)
     further = yield from bounce_capture.further_bounces(
         inputs.scene, inputs.view_layer, inputs.level.rays, inputs.level.corners_m, request)

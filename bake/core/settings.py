@@ -22,7 +22,11 @@ MODES = clustering.MODES + ("adaptive",)
 
 @dataclass(frozen=True)
 class BakeSettings:
-    """What a bake does. sun_name '' bakes every sun that renders."""
+    """What a bake does. sun_name '' bakes every sun that renders.
+
+    The defaults here are the thesis method's, the reference the core's tests and the
+    benchmarks are written against. What the panel and the command line bake by default is
+    the scene's settings' (properties/: adaptive spots)."""
 
     sun_name: str = ""
     engine: str = "CYCLES"
