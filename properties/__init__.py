@@ -18,7 +18,7 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntProperty, PointerProperty, StringProperty)
 
 from ..bake.core import bounce
-from ..bake.blender import emit
+from ..bake.blender import emit, live
 from ..bake.core.matching import MatchLimits
 from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
@@ -237,6 +237,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         description="Where each light was baked from, so that re-bakes leave kept, edited "
                     "and deleted lights' surfaces alone")
     next_bake_id: IntProperty(default=1, options=_HIDDEN)
+    live: BoolProperty(name="Live", default=False, options=_HIDDEN,
+                       description="Live is on: the bounce lights follow the sun")
+    live_error: StringProperty(name="Live Error", default="", options=_HIDDEN,
+                               description="Why Live stopped, if an error stopped it")
     last_lights: IntProperty(name="Lights", default=0, options=_HIDDEN)
     last_texels: IntProperty(name="Texels", default=0, options=_HIDDEN)
     last_seconds: FloatProperty(name="Seconds", default=0.0, unit="TIME_ABSOLUTE",
@@ -571,6 +575,7 @@ def _on_load_or_undo(*_args) -> None:
     predate its last edit)."""
     global _sun_seen
     _sun_seen = False
+    live.sync_flags()
     _counted.clear()
     _pending.clear()
     for scene in bpy.data.scenes:
@@ -625,6 +630,7 @@ def register() -> None:
 
 
 def unregister() -> None:
+    live.stop()
     for handlers, handler in _HANDLERS:
         if handler in handlers:
             handlers.remove(handler)

@@ -285,7 +285,7 @@ def test_without_a_sun_bake_is_greyed_out_and_says_why(empty_scene):
     with pytest.raises(RuntimeError, match="no sun lamp: add one"):
         bake()
     top = draw(panel.VIEW3D_PT_indirect_spotlights, poll=True)
-    assert [call[4] for call in top.calls if call[0] == "operator"] == [False]
+    assert [call[4] for call in top.calls if call[0] == "operator"] == [False, False]
     sun = builders.sun(empty_scene)
     assert bake.poll()
     bpy.data.objects.remove(sun)

@@ -181,7 +181,12 @@ class VIEW3D_PT_indirect_spotlights(_Sidebar, bpy.types.Panel):
         column.prop(settings, "sun")
         column.prop(settings, "volume")
         column.prop(settings, "preset")
-        layout.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
+        row = layout.row(align=True)
+        row.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
+        row.operator("indirect_spotlights.live", text="Live", depress=settings.live,
+                     icon="PAUSE" if settings.live else "PLAY")
+        if settings.live_error:
+            layout.label(text=fit(settings.live_error), icon="ERROR")
         line = result_line(settings)
         if line:
             _explained(layout, line, "result", icon="INFO")

@@ -31,7 +31,7 @@ from . import exr
 from .versions import eevee_engine_id, use_multilayer_exr
 
 # Object types whose evaluated geometry renders as surfaces.
-_SURFACE_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
+SURFACE_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
 
 
 # Object types that light nothing and block nothing in the sun's view.
@@ -237,7 +237,7 @@ def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Dep
         if source is None:
             continue
         seen.add(source.original.name_full)
-        if ob.type not in _SURFACE_TYPES or source.original.name_full not in renderable:
+        if ob.type not in SURFACE_TYPES or source.original.name_full not in renderable:
             continue
         yield ob, np.array(instance.matrix_world, dtype=np.float64), False
     for name, ob in renderable.items():
@@ -252,7 +252,7 @@ def _hidden_instances(ob: bpy.types.Object, depsgraph: bpy.types.Depsgraph,
     """rendered_instances' (object, matrix_world, True) of an object the viewport hides, at
     `matrix` (4, 4), and of what it instances as a collection (the instanced objects that do
     not render themselves are left out, as the renders leave them out), recursively."""
-    if ob.type in _SURFACE_TYPES:
+    if ob.type in SURFACE_TYPES:
         yield ob, matrix, True
     collection = ob.instance_collection if ob.instance_type == "COLLECTION" else None
     if collection is None or depth >= MAX_INSTANCE_DEPTH:

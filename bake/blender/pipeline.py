@@ -40,6 +40,54 @@ Of each sun's share, capture takes 0.3, the solve 0.6 and further bounces 0.1.""
 
 
 @dataclass
+class Reuse:
+    """What a run of bakes of one level hands from bake to bake (Live: drafts while the sun
+    turns, then the final bake), each a re-bake of the lights as they were before the run.
+
+    surfaces : the ray-cast tree of the surfaces that render, built by the first bake that
+        casts, while the geometry stays as it was.
+    previous : per bounce, the sources of the lights as they were before the run's first
+        bake (emit.previous_sources). A re-bake gives each texel to the recorded source
+        nearest it, kept or not, so a bake after a draft would depend on the draft; with
+        these, every bake of the run is the re-bake that pressing Bake would have made.
+    Whoever holds it calls forget() when the geometry, the bake volume or the view layer may
+    have changed, and forget_sources() when the generated lights changed (an edit, a Keep,
+    a deletion, a finished run).
+    """
+
+    surfaces: RenderedSurfaces | None = None
+    previous: dict[int, dict] = field(default_factory=dict)
+
+    def surfaces_for(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+                     origin_m: np.ndarray) -> RenderedSurfaces:
+        """The held surfaces where they were made for this view layer around origin_m (3,)
+        m; else new ones, held from now on."""
+        held = self.surfaces
+        if (held is None or held.view_layer_name != view_layer.name
+                or not np.array_equal(held.origin_m, origin_m)):
+            self.surfaces = RenderedSurfaces(view_layer, depsgraph, origin_m)
+        return self.surfaces
+
+    def previous_sources(self, scene: bpy.types.Scene, bounce_number: int = 1) -> dict:
+        """emit.previous_sources as the run found them (read at its first ask)."""
+        if bounce_number not in self.previous:
+            self.previous[bounce_number] = emit.previous_sources(scene, bounce=bounce_number)
+        return self.previous[bounce_number]
+
+    def forget(self) -> None:
+        self.surfaces = None
+        self.forget_sources()
+
+    def forget_sources(self) -> None:
+        self.previous = {}
+
+
+def _previous_sources(scene: bpy.types.Scene, reuse: Reuse | None, bounce_number: int = 1):
+    return (emit.previous_sources(scene, bounce=bounce_number) if reuse is None
+            else reuse.previous_sources(scene, bounce_number))
+
+
+@dataclass
 class _Inputs:
     """What the bake reads from the scene once, before any sun."""
 
@@ -51,6 +99,7 @@ class _Inputs:
     previous: dict
     protected: list
     framing: framing.Framing
+    reuse: Reuse | None = None
 
 
 @dataclass
@@ -68,15 +117,19 @@ class _Baked:
 
 
 def bake(context: bpy.types.Context, settings: BakeSettings,
-         progress: StageProgress | None = None, keep_edits: bool = True) -> BakeReport:
+         progress: StageProgress | None = None, keep_edits: bool = True,
+         estimate: bool = True, reuse: Reuse | None = None) -> BakeReport:
     """Capture, cluster and emit for the context's scene and view layer.
 
     keep_edits : leave the lights the artist kept, edited or deleted as they are (a re-bake);
         False discards them and bakes everything anew ("Re-bake all").
+    estimate : estimate the bake's own error once the lights are out; False leaves it out
+        (a Live draft): the report's estimated_error is then NaN and no sun has one.
+    reuse : what a run of bakes (Live) hands from bake to bake (Reuse), or None.
     Raises BakeError (a user-facing message) or BakeCancelled (raised by progress); either
     way nothing was emitted and the previous bake's lights are intact.
     """
-    steps = bake_steps(context, settings, keep_edits)
+    steps = bake_steps(context, settings, keep_edits, estimate, reuse)
     try:
         return clustering.drain(steps, None if progress is None
                                 else lambda step: progress(*step))
@@ -84,20 +137,22 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
         steps.close()
 
 
-def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool = True):
-    """Generator of the bake: yields (stage, fraction of the whole done) between steps and
-    returns the BakeReport. Closing it before the end cancels the bake: the lights are
-    emitted in one last step, so nothing is half-emitted. NumPy's BLAS runs on one thread
-    until it ends (threads.single_threaded_blas: the bake's products gain nothing from
-    threads, and on busy cores they lose much)."""
+def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool = True,
+               estimate: bool = True, reuse: Reuse | None = None):
+    """Generator of the bake (arguments as bake's): yields (stage, fraction of the whole
+    done) between steps and returns the BakeReport. Closing it before the end cancels the
+    bake: the lights are emitted in one last step, so nothing is half-emitted. NumPy's BLAS
+    runs on one thread until it ends (threads.single_threaded_blas: the bake's products gain
+    nothing from threads, and on busy cores they lose much)."""
     with threads.single_threaded_blas():
-        return (yield from _bake_steps(context, settings, keep_edits))
+        return (yield from _bake_steps(context, settings, keep_edits, estimate, reuse))
 
 
-def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool):
+def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool,
+                estimate: bool, reuse: Reuse | None):
     started = time.perf_counter()
     settings = settings.validated()
-    inputs = _scene_inputs(context, settings, keep_edits)
+    inputs = _scene_inputs(context, settings, keep_edits, reuse)
     baked = _Baked(sun_figures=[{"sun": sun.name, "texels": 0, "lights": 0, "skipped": "dark"}
                                 for sun in inputs.dark_suns],
                    decisions=[decision.as_dict() for decision in inputs.framing.decisions()])
@@ -118,7 +173,8 @@ def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: 
     # Reported, not baked: the lights are out before the estimate (and a bake is never
     # cancelled once they are), so "capture to lights" does not wait for it.
     tick = time.perf_counter()
-    estimated = _estimated_error(inputs.level, baked, settings.light_model)
+    estimated = (_estimated_error(inputs.level, baked, settings.light_model) if estimate
+                 else float("nan"))
     baked.seconds["estimate"] = time.perf_counter() - tick
     baked.decisions += _ray_cast_decisions(inputs.level.rays)
     baked.seconds["total"] = time.perf_counter() - started
@@ -145,9 +201,9 @@ def _check_finite(batches: list[emit.LightBatch]) -> None:
 
 
 def _scene_inputs(context: bpy.types.Context, settings: BakeSettings,
-                  keep_edits: bool) -> _Inputs:
-    """The suns that light something, the level's bounds and surfaces, and what a re-bake
-    keeps; a BakeError where nothing can be baked."""
+                  keep_edits: bool, reuse: Reuse | None = None) -> _Inputs:
+    """The suns that light something, the level's bounds and surfaces (reuse's, where it
+    holds them), and what a re-bake keeps; a BakeError where nothing can be baked."""
     scene, view_layer = context.scene, context.view_layer
     depsgraph = context.evaluated_depsgraph_get()
     suns = capture.find_suns(view_layer, depsgraph, settings.sun_name)
@@ -170,11 +226,13 @@ def _scene_inputs(context: bpy.types.Context, settings: BakeSettings,
     reach_m = float(np.linalg.norm(np.ptp(corners, axis=0))) or 1.0
     # What every ray cast of the bake hits: the surfaces that render, without the lights
     # (built by the first cast, in the cluster stage or the estimate).
-    surfaces = RenderedSurfaces(view_layer, depsgraph, render_origin(corners))
+    origin_m = render_origin(corners)
+    surfaces = (RenderedSurfaces(view_layer, depsgraph, origin_m) if reuse is None
+                else reuse.surfaces_for(view_layer, depsgraph, origin_m))
     return _Inputs(scene, view_layer, lit, [sun for sun in suns if sun.is_dark],
                    Level(surfaces, corners, reach_m, framed.boxes_m),
-                   emit.previous_sources(scene) if keep_edits else {},
-                   emit.protected_lights(scene) if keep_edits else [], framed)
+                   _previous_sources(scene, reuse) if keep_edits else {},
+                   emit.protected_lights(scene) if keep_edits else [], framed, reuse)
 
 
 def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_edits: bool,
@@ -267,7 +325,7 @@ def _further_bounces(inputs: _Inputs, sun: capture.Sun, rsm, solved: SunLights,
     previous = {}
     if keep_edits:
         for number in range(2, settings.max_bounces + 1):
-            found = emit.previous_sources(inputs.scene, bounce=number).get(sun.name)
+            found = _previous_sources(inputs.scene, inputs.reuse, number).get(sun.name)
             if found is not None:
                 previous[number] = found
     request = bounce_capture.BounceRequest(

@@ -99,6 +99,7 @@ class RenderedSurfaces:
         self.origin_m = np.asarray(origin_m, dtype=np.float64)
         self.max_triangles = MAX_TRIANGLES if max_triangles is None else int(max_triangles)
         self._view_layer, self._depsgraph = view_layer, depsgraph
+        self.view_layer_name = view_layer.name
         self._tree, self._viewport = None, None
         self.tree: bool | None = None
         """True once built as a tree, False once cast through scene.ray_cast, None before

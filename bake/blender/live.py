@@ -1,0 +1,274 @@
+"""Live: while it is on, the bounce lights follow the sun as it turns (bpy).
+
+A depsgraph handler only notes what changed: a sun's rotation, colour, strength or angle,
+the level's geometry or its materials (what_changed). A timer does the work: after a change
+it bakes a draft (DRAFT_RESOLUTION, first bounce only, no self-estimate), and once nothing
+has changed for QUIET_S, one bake at the chosen settings, a step per tick, which a newer
+change cancels (a bake closed early emits nothing) and so wins. Each is the one bake
+(pipeline.bake / bake_steps) with keep_edits, so hand edits, Keep, deleted lights, per-sun
+intensity and the light budget behave exactly as in a re-bake. The ray-cast tree is reused
+from bake to bake until the geometry changes (pipeline.Reuse).
+
+Undo: Live pushes no undo step. The change that moved the sun is the step (Blender's
+transform pushes one when the mouse is released); the lights a Live bake emits ride along
+in whatever step comes next, and after an undo or redo Live bakes again for the sun that
+step brought back (on_undo), so the lights follow the sun both ways.
+
+Errors never leave a handler or the timer: any error stops Live and its text goes to the
+scene's live_error, which the panel shows. stop() removes every handler and timer Live
+added and closes an unfinished bake (whose temporary scene is removed as it closes).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import bpy
+
+from ..core.errors import BakeError
+from ..core.settings import BakeReport, BakeSettings
+from . import pipeline
+from .capture import SURFACE_TYPES
+
+DRAFT_RESOLUTION = 64
+"""The sun's view of a draft, texels a side (or the chosen resolution, if lower)."""
+QUIET_S = 0.4
+"""After this long without a change, the draft is replaced by a bake at the chosen
+settings."""
+BUSY_S = 0.0  # the timer's next call while a bake is under way: at once
+IDLE_S = 0.05  # ... while Live waits for a change
+
+
+@dataclass
+class _Session:
+    """Live's state on one scene and view layer."""
+
+    scene_name: str
+    view_layer_name: str
+    reuse: pipeline.Reuse = field(default_factory=pipeline.Reuse)
+    changed: bool = True  # a change no draft has followed yet (True: bake on start)
+    changed_at_s: float = 0.0  # time.monotonic() of the last change
+    final_due: bool = False  # a draft is out and no final bake has replaced it yet
+    final: object | None = None  # the final bake's steps (pipeline.bake_steps), under way
+    busy: bool = False  # Live's own bake runs: the updates it makes are its own
+    drafts: int = 0
+    finals: int = 0
+    last_draft: BakeReport | None = None
+    last_report: BakeReport | None = None  # the last final bake's
+
+
+_session: _Session | None = None
+
+
+def is_running(scene: bpy.types.Scene | None = None) -> bool:
+    """Whether Live is on (for this scene, if given)."""
+    return _session is not None and (scene is None or scene.name == _session.scene_name)
+
+
+def session() -> _Session | None:
+    """Live's state while it is on (the benchmark and the tests read its figures)."""
+    return _session
+
+
+def start(context: bpy.types.Context) -> None:
+    """Turn Live on for the context's scene and view layer: the first timer call bakes a
+    draft for the sun as it is, and after QUIET_S the final bake follows."""
+    global _session
+    if _session is not None:
+        stop()
+    _session = _Session(context.scene.name, context.view_layer.name,
+                        changed_at_s=time.monotonic())
+    settings = context.scene.indirect_spotlights
+    settings.live, settings.live_error = True, ""
+    for handlers, handler in _handlers():
+        if handler not in handlers:
+            handlers.append(handler)
+    bpy.app.timers.register(tick, first_interval=0.0)
+
+
+def stop(error: str = "") -> None:
+    """Turn Live off: close an unfinished bake, remove Live's handlers and timer, and say
+    why in the scene's live_error where an error stopped it ('' for none)."""
+    global _session
+    held, _session = _session, None
+    for handlers, handler in _handlers():
+        while handler in handlers:
+            handlers.remove(handler)
+    if bpy.app.timers.is_registered(tick):
+        bpy.app.timers.unregister(tick)
+    if held is None:
+        return
+    if held.final is not None:
+        held.final.close()
+    scene = bpy.data.scenes.get(held.scene_name)
+    if scene is not None:
+        settings = scene.indirect_spotlights
+        settings.live, settings.live_error = False, error
+
+
+def sync_flags() -> None:
+    """After a file load, an undo or a redo: each scene's live flag says whether Live runs
+    on it (an undo step or a file may hold an old one). A file load removed Live's handlers
+    and timer: Live is then off."""
+    if _session is not None and not bpy.app.timers.is_registered(tick):
+        stop()
+    for scene in bpy.data.scenes:
+        running = is_running(scene)
+        if scene.indirect_spotlights.live != running:
+            scene.indirect_spotlights.live = running
+
+
+def what_changed(updates, lights: bpy.types.Collection | None) -> set[str]:
+    """What a depsgraph's updates changed, of what Live follows: "sun" (a sun lamp's object
+    or data: rotation, colour, strength, angle; or a material), "geometry" (a surface
+    object's, or objects added to or removed from a collection other than `lights`, the
+    generated lights'), "lights" (a generated light edited, kept or deleted: no bake, but
+    the next run's re-bakes start from them). Other lamps change nothing Live bakes."""
+    found = set()
+    for update in updates:
+        block = update.id
+        if isinstance(block, bpy.types.Collection):
+            if update.is_updated_geometry:
+                found.add("lights" if block.original == lights else "geometry")
+        elif isinstance(block, bpy.types.Light):
+            if block.type == "SUN":
+                found.add("sun")
+        elif isinstance(block, bpy.types.Material):
+            found.add("sun")
+        elif isinstance(block, bpy.types.Mesh):
+            found.add("geometry")
+        elif isinstance(block, bpy.types.Object):
+            found |= _object_change(block.original, update)
+    return found
+
+
+def _object_change(ob: bpy.types.Object, update) -> set[str]:
+    if ob.type == "LIGHT":
+        if ob.indirect_spotlight.generated:
+            return {"lights"}
+        moved = update.is_updated_transform or update.is_updated_geometry
+        return {"sun"} if moved and ob.data is not None and ob.data.type == "SUN" else set()
+    if not (update.is_updated_transform or update.is_updated_geometry):
+        return set()
+    return {"geometry"} if ob.type in SURFACE_TYPES or ob.instance_type == "COLLECTION" else set()
+
+
+def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) -> None:
+    """Note a change of Live's scene that it bakes again for; does nothing else."""
+    held = _session
+    if held is None or held.busy or scene.name != held.scene_name:
+        return
+    try:
+        found = what_changed(depsgraph.updates, scene.indirect_spotlights.collection)
+    except Exception as error:  # never raise in a handler: Live stops and says why
+        stop(f"Live stopped: {error}")
+        return
+    if "geometry" in found:
+        held.reuse.forget()
+    elif "lights" in found:
+        held.reuse.forget_sources()
+    if found & {"sun", "geometry"}:
+        held.changed, held.changed_at_s = True, time.monotonic()
+
+
+def on_undo(*_args) -> None:
+    """After an undo or redo the sun and the level may be as an older step held them, and
+    the data Live held is gone: bake again, with a new ray-cast tree."""
+    held = _session
+    if held is not None:
+        held.reuse.forget()
+        held.changed, held.changed_at_s = True, time.monotonic()
+
+
+def on_load(*_args) -> None:
+    """Another file replaces this one: Live stops."""
+    stop()
+
+
+def _handlers():
+    handlers = bpy.app.handlers
+    return ((handlers.depsgraph_update_post, on_depsgraph_update),
+            (handlers.undo_post, on_undo), (handlers.redo_post, on_undo),
+            (handlers.load_pre, on_load))
+
+
+def tick() -> float | None:
+    """The timer: a draft after a change, else a step of the final bake once the scene is
+    quiet; returns when to be called again (None once Live is off). Any error stops Live
+    with its text in the panel."""
+    held = _session
+    if held is None:
+        return None
+    try:
+        return _advance(held, bpy.context)
+    except BakeError as error:
+        stop(f"Live stopped: {error}")
+    except Exception as error:  # never raise in a timer: Live stops and says why
+        stop(f"Live stopped: {type(error).__name__}: {error}")
+    return None
+
+
+def _advance(held: _Session, context: bpy.types.Context) -> float:
+    scene = context.scene
+    if scene is None or scene.name != held.scene_name:
+        raise BakeError(f"the scene changed from '{held.scene_name}'")
+    settings = scene.indirect_spotlights.to_bake_settings()
+    if held.changed:
+        if held.final is not None:  # a newer change wins over the final bake under way
+            held.final.close()
+            held.final = None
+        held.changed = False
+        draft = _draft_settings(settings)
+        with _OwnUpdates(held, context):
+            report = pipeline.bake(context, draft, estimate=False, reuse=held.reuse)
+        held.drafts += 1
+        held.last_draft = report
+        held.final_due = True
+        return BUSY_S if held.changed else IDLE_S
+    if held.final is None:
+        if not held.final_due or time.monotonic() - held.changed_at_s < QUIET_S:
+            return IDLE_S
+        held.final_due = False
+        held.final = pipeline.bake_steps(context, settings, reuse=held.reuse)
+    try:
+        with _OwnUpdates(held, context):
+            next(held.final)
+    except StopIteration as finished:
+        held.final = None
+        held.finals += 1
+        held.last_report = finished.value
+        held.reuse.forget_sources()  # the next run's re-bakes start from these lights
+        with _OwnUpdates(held, context):
+            scene.indirect_spotlights.store_report(finished.value)
+        return IDLE_S
+    return BUSY_S
+
+
+def _draft_settings(settings: BakeSettings) -> BakeSettings:
+    """A draft of these settings: the sun's view at DRAFT_RESOLUTION (or lower, as chosen)
+    and the first bounce only."""
+    return dataclasses.replace(settings, resolution=min(settings.resolution, DRAFT_RESOLUTION),
+                               max_bounces=1)
+
+
+class _OwnUpdates:
+    """While Live's own bake runs, the depsgraph updates it makes (its temporary scene, the
+    lights it emits) are not changes to follow; the view layer is brought up to date before
+    leaving, so that none of them arrives later."""
+
+    def __init__(self, held: _Session, context: bpy.types.Context):
+        self._held, self._context = held, context
+
+    def __enter__(self):
+        self._held.busy = True
+
+    def __exit__(self, *_exc):
+        try:
+            view_layer = self._context.view_layer
+            if view_layer is not None:
+                view_layer.update()
+        finally:
+            self._held.busy = False
+        return False
