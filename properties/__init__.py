@@ -509,7 +509,7 @@ def recheck_lights(scene: bpy.types.Scene, lights) -> None:
 def _count_later(scene: bpy.types.Scene) -> None:
     """A full count once the scene is quiet (a slider drag re-powers every light on every
     step); at once without a user interface, where nothing drags and no timers run."""
-    if bpy.app.background:
+    if bpy.app.background and not live.is_running():
         count_lights(scene)
         return
     _pending[scene.name] = time.monotonic()
@@ -540,6 +540,11 @@ def _on_depsgraph_update(scene, depsgraph) -> None:
     lights, at those lights."""
     global _sun_seen
     settings = scene.indirect_spotlights
+    if live.is_baking():
+        # Live's drafts re-make the lights on every turn of the sun: one count once the
+        # scene is quiet (headless, where no timer runs: the final bake's).
+        _count_later(scene)
+        return
     updates = depsgraph.updates
     many = len(updates) > _MANY_UPDATES  # a bake, a slider re-powering every light, a frame
     changed, structure = [], False

@@ -169,20 +169,20 @@ def test_a_newer_change_wins_over_the_final_bake_under_way(level, monkeypatch, t
                                final, rtol=0, atol=1e-9)
 
 
-def test_turning_the_sun_reuses_the_ray_cast_tree_and_geometry_rebuilds_it(level):
+def test_turning_the_sun_reuses_the_ray_cast_tree_and_geometry_rebuilds_it(level, monkeypatch):
     live.start(bpy.context)
     session = live.session()
-    _tick()
+    _settle(monkeypatch)
     tree = session.reuse.surfaces
-    assert tree is not None and tree.tree  # built by the draft's ray casts
+    assert tree is not None and tree.tree  # built by the final bake's ray casts
     _turn(bpy.data.objects["Sun"], 10.0)
-    _tick()
-    assert session.reuse.surfaces is tree
+    _settle(monkeypatch)
+    assert session.reuse.surfaces is tree and session.drafts == 2 and session.finals == 2
     bpy.data.objects["Box"].location.x += 0.5
     bpy.context.view_layer.update()
     assert session.changed and session.reuse.surfaces is None
-    _tick()
-    assert session.reuse.surfaces is not tree
+    _settle(monkeypatch)
+    assert session.reuse.surfaces is not tree and session.reuse.surfaces.tree
 
 
 def test_its_own_lights_and_edits_to_them_start_no_bake(level):

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
+from ..core import scene_decisions
 from ..core.errors import BakeError
 from ..core.settings import BakeReport, BakeSettings
 from . import pipeline
@@ -37,6 +38,10 @@ DRAFT_RESOLUTION = 64
 QUIET_S = 0.4
 """After this long without a change, the draft is replaced by a bake at the chosen
 settings."""
+DRAFT_FIXED = ("reach",)
+"""What a draft does the fixed way (scene_decisions.FIXED_EFFECTS): every light reaches
+across the level and none is merged into its neighbour, instead of deciding each light's
+reach (which cost as much as the clustering on the 12 m level)."""
 BUSY_S = 0.0  # the timer's next call while a bake is under way: at once
 IDLE_S = 0.05  # ... while Live waits for a change
 
@@ -65,6 +70,11 @@ _session: _Session | None = None
 def is_running(scene: bpy.types.Scene | None = None) -> bool:
     """Whether Live is on (for this scene, if given)."""
     return _session is not None and (scene is None or scene.name == _session.scene_name)
+
+
+def is_baking() -> bool:
+    """Whether one of Live's bakes is under way (the updates now are its own)."""
+    return _session is not None and _session.busy
 
 
 def session() -> _Session | None:
@@ -221,7 +231,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
             held.final = None
         held.changed = False
         draft = _draft_settings(settings)
-        with _OwnUpdates(held, context):
+        with _OwnUpdates(held, context), scene_decisions.fixed_effects(*DRAFT_FIXED):
             report = pipeline.bake(context, draft, estimate=False, reuse=held.reuse)
         held.drafts += 1
         held.last_draft = report
@@ -247,10 +257,11 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
 
 
 def _draft_settings(settings: BakeSettings) -> BakeSettings:
-    """A draft of these settings: the sun's view at DRAFT_RESOLUTION (or lower, as chosen)
-    and the first bounce only."""
+    """A draft of these settings: the sun's view at DRAFT_RESOLUTION (or lower, as chosen),
+    the first bounce only, and every light casting shadows (deciding which need none casts
+    rays from every light: a third of a draft's time on the 12 m level)."""
     return dataclasses.replace(settings, resolution=min(settings.resolution, DRAFT_RESOLUTION),
-                               max_bounces=1)
+                               max_bounces=1, shadows="ON")
 
 
 class _OwnUpdates:
