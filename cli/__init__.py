@@ -20,6 +20,9 @@ file is written or changed. The exit codes:
        that cannot be written, that is a folder, a symbolic link or no regular file, that
        is the input file (--output without --in-place, --json) or that --json and
        --output share
+       --sun-sweep: STEPS not a whole number 1..10,000, START or END not finite, no sun
+       lamp to turn or several and no --sun; a step that fails fails the command with that
+       step's code, and nothing is written
   130  cancelled by SIGINT (Ctrl-C); 143: by SIGTERM (128 + the signal's number). The bake
        stops at its next step (or the command before it writes), and nothing is written
 Outputs: the .blend and the report are each written to a hidden temporary file beside
@@ -31,6 +34,9 @@ says: the replace is atomic, and old versions belong in version control. `--json
 prints the report as one JSON line on stdout; while the command runs, everything else
 written to stdout (Blender's "Read blend", "Info: Saved") goes to stderr instead. The
 blender executable itself prints its banner before and "Blender quit" after the command.
+--sun-sweep START END STEPS bakes once per step (cli/sweep.py: frames of an animated sun, or
+degrees of its heading), each a re-bake of the step before; the output holds the last
+step's bake and the report adds "sweep", one row per step (its lights, flux and seconds).
 """
 
 from __future__ import annotations
@@ -74,6 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
                                      "on stdout")
     _add_bake_setting_options(bake)
     bake.add_argument("--scene", default="", help="scene to bake (default: the active one)")
+    bake.add_argument("--sun-sweep", nargs=3, type=float, metavar=("START", "END", "STEPS"),
+                      help="bake once for each of STEPS values from START to END: frames "
+                           "where the sun is animated, else degrees its heading turns; the "
+                           "report lists each step's lights, flux and time")
     bake.add_argument("--rebake-all", action="store_true",
                       help="discard hand edits to generated lights and bring back deleted ones")
     bake.add_argument("--quiet", action="store_true", help="print errors only")
@@ -213,10 +223,13 @@ def _bake_command(args, open_file: bool) -> int:
         output = _checked_paths(args, open_file)
         scene = _scene(args)
         settings = _bake_settings(args, scene)
-        report = _bake(args, scene, settings, signals)
+        if args.sun_sweep:
+            report, steps = _sweep(args, scene, settings, signals)
+        else:
+            report, steps = _bake(args, scene, settings, signals), None
         signals.check()  # a signal during the emit or the estimate, after the last step
         in_file = _lights_in_file(scene)
-        text = _report_text(report, output, in_file, one_line=to_stdout)
+        text = _report_text(report, output, in_file, one_line=to_stdout, steps=steps)
         _write(output, None if to_stdout else args.json, text, signals)
         if to_stdout:
             stdout.write(text + "\n")
@@ -459,6 +472,32 @@ def _bake(args, scene, settings, signals: _Signals):
     return report
 
 
+def _sweep(args, scene, settings, signals: _Signals):
+    """--sun-sweep: one bake per step (cli/sweep.py); (the last report, the steps' rows)."""
+    import bpy
+
+    from . import sweep
+
+    try:
+        values = sweep.sweep_values(*args.sun_sweep)
+        sun = sweep.swept_sun(scene, settings.sun_name)
+    except ValueError as error:
+        raise _CommandError(str(error), EXIT_USAGE) from error
+
+    def bake_once():
+        signals.check()
+        return _bake(args, scene, settings, signals)
+
+    def printed(text: str) -> None:
+        if not args.quiet:
+            print(f"indirect_spotlights: {text}", file=sys.stderr)
+
+    override = {} if scene == bpy.context.scene else {"scene": scene,
+                                                       "view_layer": scene.view_layers[0]}
+    with bpy.context.temp_override(**override):
+        return sweep.sweep(scene, sun, values, bake_once, printed)
+
+
 def _exit_code(error) -> int:
     """EXIT_USAGE for a BakeInputError (the input must change), else EXIT_BAKE_FAILED."""
     from ..bake.core.errors import BakeInputError
@@ -466,11 +505,15 @@ def _exit_code(error) -> int:
     return EXIT_USAGE if isinstance(error, BakeInputError) else EXIT_BAKE_FAILED
 
 
-def _report_text(report, output: str, lights_in_file: int, one_line: bool) -> str:
-    """The report as JSON text (one line, or indented), with the output's path and the
-    generated lights it holds; only valid JSON: a figure that is not finite fails the
-    command (EXIT_BAKE_FAILED) before anything is written."""
+def _report_text(report, output: str, lights_in_file: int, one_line: bool,
+                 steps: list[dict] | None = None) -> str:
+    """The report as JSON text (one line, or indented), with the output's path, the
+    generated lights it holds and a sweep's steps ("sweep", where there were any); only
+    valid JSON: a figure that is not finite fails the command (EXIT_BAKE_FAILED) before
+    anything is written."""
     figures = report.as_dict() | {"lights_in_file": lights_in_file, "output": output}
+    if steps is not None:
+        figures["sweep"] = steps
     try:
         return json.dumps(figures, allow_nan=False, indent=None if one_line else 2)
     except ValueError as error:
