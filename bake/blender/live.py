@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import bpy
 
 from ..core import scene_decisions
-from ..core.errors import BakeError
+from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
 from . import pipeline
 from .capture import SURFACE_TYPES
@@ -43,7 +43,7 @@ DRAFT_FIXED = ("reach",)
 across the level and none is merged into its neighbour, instead of deciding each light's
 reach (which cost as much as the clustering on the 12 m level)."""
 BUSY_S = 0.0  # the timer's next call while a bake is under way: at once
-IDLE_S = 0.05  # ... while Live waits for a change
+IDLE_S = 0.05  # ... while Live waits (a change wakes it at once: _wake)
 
 
 @dataclass
@@ -181,6 +181,14 @@ def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) 
         held.reuse.forget_sources()
     if found & {"sun", "geometry"}:
         held.changed, held.changed_at_s = True, time.monotonic()
+        _wake()
+
+
+def _wake() -> None:
+    """Have the timer run at once, not at its next call (up to IDLE_S later)."""
+    if bpy.app.timers.is_registered(tick):
+        bpy.app.timers.unregister(tick)
+    bpy.app.timers.register(tick, first_interval=0.0)
 
 
 def on_undo(*_args) -> None:
@@ -190,6 +198,7 @@ def on_undo(*_args) -> None:
     if held is not None:
         held.reuse.forget()
         held.changed, held.changed_at_s = True, time.monotonic()
+        _wake()
 
 
 def on_load(*_args) -> None:
@@ -212,7 +221,15 @@ def tick() -> float | None:
     if held is None:
         return None
     try:
-        return _advance(held, bpy.context)
+        scene = bpy.data.scenes.get(held.scene_name)
+        view_layer = scene.view_layers.get(held.view_layer_name) if scene else None
+        if view_layer is None:
+            raise BakeInputError(f"the scene '{held.scene_name}' or its view layer "
+                                 f"'{held.view_layer_name}' is gone")
+        # Live bakes its own scene, whichever the window shows (a timer's context may have
+        # no window at all).
+        with bpy.context.temp_override(scene=scene, view_layer=view_layer):
+            return _advance(held, bpy.context)
     except BakeError as error:
         stop(f"Live stopped: {error}")
     except Exception as error:  # never raise in a timer: Live stops and says why
@@ -222,8 +239,6 @@ def tick() -> float | None:
 
 def _advance(held: _Session, context: bpy.types.Context) -> float:
     scene = context.scene
-    if scene is None or scene.name != held.scene_name:
-        raise BakeError(f"the scene changed from '{held.scene_name}'")
     settings = scene.indirect_spotlights.to_bake_settings()
     if held.changed:
         if held.final is not None:  # a newer change wins over the final bake under way
@@ -236,7 +251,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
         held.drafts += 1
         held.last_draft = report
         held.final_due = True
-        return BUSY_S if held.changed else IDLE_S
+        return IDLE_S
     if held.final is None:
         if not held.final_due or time.monotonic() - held.changed_at_s < QUIET_S:
             return IDLE_S
