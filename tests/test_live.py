@@ -191,9 +191,16 @@ def test_its_own_lights_and_edits_to_them_start_no_bake(level):
     _tick()
     bpy.context.view_layer.update()
     assert not session.changed  # the draft's own updates are its own
-    emit.generated_lights(level)[0].data.energy *= 3.0
-    bpy.context.view_layer.update()
-    assert not session.changed
+    lights = emit.generated_lights(level)
+    for edit in (lambda: setattr(lights[0].data, "energy", lights[0].data.energy * 3.0),
+                 lambda: setattr(lights[1].indirect_spotlight, "keep", True),
+                 lambda: bpy.data.objects.remove(lights[2])):
+        assert session.reuse.previous  # the run's records, read by the draft
+        edit()
+        bpy.context.view_layer.update()
+        # No bake; the next run re-bakes from the lights as the artist left them.
+        assert not session.changed and not session.reuse.previous
+        session.reuse.previous_sources(level)
     bpy.data.objects["Sun"].data.energy *= 1.5
     bpy.context.view_layer.update()
     assert session.changed

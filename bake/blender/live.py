@@ -30,7 +30,7 @@ import bpy
 from ..core import scene_decisions
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
-from . import pipeline
+from . import emit, pipeline
 from .capture import SURFACE_TYPES
 
 DRAFT_RESOLUTION = 64
@@ -58,6 +58,7 @@ class _Session:
     final_due: bool = False  # a draft is out and no final bake has replaced it yet
     final: object | None = None  # the final bake's steps (pipeline.bake_steps), under way
     busy: bool = False  # Live's own bake runs: the updates it makes are its own
+    level_objects: frozenset[int] = frozenset()  # level_objects() at the last look
     drafts: int = 0
     finals: int = 0
     last_draft: BakeReport | None = None
@@ -89,7 +90,8 @@ def start(context: bpy.types.Context) -> None:
     if _session is not None:
         stop()
     _session = _Session(context.scene.name, context.view_layer.name,
-                        changed_at_s=time.monotonic())
+                        changed_at_s=time.monotonic(),
+                        level_objects=level_objects(context.scene))
     settings = context.scene.indirect_spotlights
     settings.live, settings.live_error = True, ""
     for handlers, handler in _handlers():
@@ -130,18 +132,18 @@ def sync_flags() -> None:
             scene.indirect_spotlights.live = running
 
 
-def what_changed(updates, lights: bpy.types.Collection | None) -> set[str]:
+def what_changed(updates) -> set[str]:
     """What a depsgraph's updates changed, of what Live follows: "sun" (a sun lamp's object
     or data: rotation, colour, strength, angle; or a material), "geometry" (a surface
-    object's, or objects added to or removed from a collection other than `lights`, the
-    generated lights'), "lights" (a generated light edited, kept or deleted: no bake, but
-    the next run's re-bakes start from them). Other lamps change nothing Live bakes."""
+    object's), "lights" (a generated light edited or kept: no bake, but the next run's
+    re-bakes start from them), "objects" (objects added or removed, whichever they were:
+    level_objects tells). Other lamps change nothing Live bakes."""
     found = set()
     for update in updates:
         block = update.id
         if isinstance(block, bpy.types.Collection):
             if update.is_updated_geometry:
-                found.add("lights" if block.original == lights else "geometry")
+                found.add("objects")
         elif isinstance(block, bpy.types.Light):
             if block.type == "SUN":
                 found.add("sun")
@@ -152,6 +154,12 @@ def what_changed(updates, lights: bpy.types.Collection | None) -> set[str]:
         elif isinstance(block, bpy.types.Object):
             found |= _object_change(block.original, update)
     return found
+
+
+def level_objects(scene: bpy.types.Scene) -> frozenset[int]:
+    """The session_uid of each of the scene's objects but the generated lights: whether an
+    object added or removed was the level's (a sun, a wall) or a bounce light."""
+    return frozenset(ob.session_uid for ob in scene.objects if not emit.is_generated(ob))
 
 
 def _object_change(ob: bpy.types.Object, update) -> set[str]:
@@ -171,7 +179,11 @@ def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) 
     if held is None or held.busy or scene.name != held.scene_name:
         return
     try:
-        found = what_changed(depsgraph.updates, scene.indirect_spotlights.collection)
+        found = what_changed(depsgraph.updates)
+        if "objects" in found:
+            now = level_objects(scene)
+            found.add("geometry" if now != held.level_objects else "lights")
+            held.level_objects = now
     except Exception as error:  # never raise in a handler: Live stops and says why
         stop(f"Live stopped: {error}")
         return
@@ -198,6 +210,9 @@ def on_undo(*_args) -> None:
     if held is not None:
         held.reuse.forget()
         held.changed, held.changed_at_s = True, time.monotonic()
+        scene = bpy.data.scenes.get(held.scene_name)
+        if scene is not None:
+            held.level_objects = level_objects(scene)
         _wake()
 
 
