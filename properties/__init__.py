@@ -577,7 +577,7 @@ def _on_depsgraph_update(scene, depsgraph) -> None:
 def _on_load_or_undo(*_args) -> None:
     """After a file load, an undo or a redo the per-light state is gone or stale: count
     every scene that has generated lights again (the stored counts of an undo step may
-    predate its last edit)."""
+    predate its last edit), and put each scene's Live flag right (live.sync_flags)."""
     global _sun_seen
     _sun_seen = False
     live.sync_flags()
