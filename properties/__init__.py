@@ -18,7 +18,7 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntProperty, PointerProperty, StringProperty)
 
 from ..bake.core import bounce
-from ..bake.blender import emit
+from ..bake.blender import emit, live
 from ..bake.core.matching import MatchLimits
 from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
@@ -240,6 +240,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         description="Where each light was baked from, so that re-bakes leave kept, edited "
                     "and deleted lights' surfaces alone")
     next_bake_id: IntProperty(default=1, options=_HIDDEN)
+    live: BoolProperty(name="Live", default=False, options=_HIDDEN,
+                       description="Live is on: the bounce lights follow the sun")
+    live_error: StringProperty(name="Live Error", default="", options=_HIDDEN,
+                               description="Why Live stopped, if an error stopped it")
     last_lights: IntProperty(name="Lights", default=0, options=_HIDDEN)
     last_texels: IntProperty(name="Texels", default=0, options=_HIDDEN)
     last_seconds: FloatProperty(name="Seconds", default=0.0, unit="TIME_ABSOLUTE",
@@ -508,7 +512,7 @@ def recheck_lights(scene: bpy.types.Scene, lights) -> None:
 def _count_later(scene: bpy.types.Scene) -> None:
     """A full count once the scene is quiet (a slider drag re-powers every light on every
     step); at once without a user interface, where nothing drags and no timers run."""
-    if bpy.app.background:
+    if bpy.app.background and not live.is_running():
         count_lights(scene)
         return
     _pending[scene.name] = time.monotonic()
@@ -539,6 +543,11 @@ def _on_depsgraph_update(scene, depsgraph) -> None:
     lights, at those lights."""
     global _sun_seen
     settings = scene.indirect_spotlights
+    if live.is_baking():
+        # Live's drafts re-make the lights on every turn of the sun: one count once the
+        # scene is quiet (headless, where no timer runs: the final bake's).
+        _count_later(scene)
+        return
     updates = depsgraph.updates
     many = len(updates) > _MANY_UPDATES  # a bake, a slider re-powering every light, a frame
     changed, structure = [], False
@@ -571,9 +580,10 @@ def _on_depsgraph_update(scene, depsgraph) -> None:
 def _on_load_or_undo(*_args) -> None:
     """After a file load, an undo or a redo the per-light state is gone or stale: count
     every scene that has generated lights again (the stored counts of an undo step may
-    predate its last edit)."""
+    predate its last edit), and put each scene's Live flag right (live.sync_flags)."""
     global _sun_seen
     _sun_seen = False
+    live.sync_flags()
     _counted.clear()
     _pending.clear()
     for scene in bpy.data.scenes:
@@ -628,6 +638,7 @@ def register() -> None:
 
 
 def unregister() -> None:
+    live.stop()
     for handlers, handler in _HANDLERS:
         if handler in handlers:
             handlers.remove(handler)
