@@ -15,7 +15,8 @@ comes from the pybullet wheel, see there), nave, storeys (benchmarks/enclosed_le
 hall, cloister (benchmarks/occluded_levels.py).
 
 Writes --out (default out/levels): results.json, table.md (the markdown table, headed by
-the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differences).
+the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differences),
+<scene>/sheet.png (a row per method: truth | baked | difference, three times enlarged).
 
 Run: .venv/bin/python benchmarks/level_suite.py [--scenes nave,storeys] [--methods
         thesis,spots,area,texel (also spots-on, area-on: adaptive with shadows On)] [--resolution 128] [--size 64] [--samples 1024]
@@ -42,6 +43,7 @@ from indirect_spotlights.bake.blender import pipeline  # noqa: E402
 from indirect_spotlights.bake.core import estimate, landing, visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
+from indirect_spotlights.bake.evaluation import metrics, png  # noqa: E402
 
 import accuracy_sweep  # noqa: E402
 import enclosed_levels  # noqa: E402
@@ -133,6 +135,24 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
         folder = os.path.join(args.out, name, method)
         os.makedirs(folder, exist_ok=True)
         ev.write_pictures(folder, truth, result, results.get("texel"))
+    png.write_png(os.path.join(args.out, name, "sheet.png"), sheet(truth, results))
+
+
+def sheet(truth: ev.Truth, results: dict, scale_px: int = 3) -> np.ndarray:
+    """One picture of a scene's bakes, each pixel scale_px times: a row per method (in
+    METHODS order), ground truth | the method's lights (Cycles) | their difference (|b - g|,
+    0-0.5 of the display scale black-white), one exposure for all."""
+    scale = metrics.display_scale(truth.image, truth.mask)
+    rows = []
+    for method in (m for m in METHODS if m in results):
+        image = results[method].cycles.image
+        rows.append(metrics.side_by_side([
+            metrics.to_display(truth.image * truth.mask[:, :, None], scale),
+            metrics.to_display(image * truth.mask[:, :, None], scale),
+            metrics.difference_image(image, truth.image, scale)]))
+        rows.append(np.full((4, rows[-1].shape[1], 3), 255, dtype=np.uint8))
+    joined = np.concatenate(rows[:-1])
+    return np.repeat(np.repeat(joined, scale_px, axis=0), scale_px, axis=1)
 
 
 def row_of(name: str, method: str, result: ev.BakeEvaluation, truth: ev.Truth,
