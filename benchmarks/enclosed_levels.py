@@ -61,7 +61,7 @@ def build_nave() -> bpy.types.Scene:
             scenes.box(scene, f"Pillar {column:+d} {row:+.1f}", (column - 0.4, row - 0.4, 0.0),
                        (column + 0.4, row + 0.4, h), m["stone"])
     scenes._sun(scene, (0.15, 0.7, -0.7), 5.0)
-    scenes._camera(scene, (-18.0, -5.0, 1.7), (8.0, 3.0, 4.0), 75.0)
+    scenes._camera(scene, (-18.5, 0.0, 1.7), (10.0, -1.0, 5.0), 75.0)
     return scene
 
 
