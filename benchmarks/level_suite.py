@@ -40,7 +40,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
-from indirect_spotlights.bake.core import estimate, landing, visibility  # noqa: E402
+from indirect_spotlights.bake.core import estimate, landing  # noqa: E402
+from indirect_spotlights.bake.evaluation import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
 from indirect_spotlights.bake.evaluation import metrics, png  # noqa: E402

@@ -122,39 +122,3 @@ def cycles_error(bake_settings, image_px: int = 48, samples: int = 64):
         bake=bake_settings, image_px=image_px, truth_samples=samples, light_samples=samples,
         eevee=False, texel_resolution=0, light_noise=False)).baked.cycles.error
 
-
-
-def box(scene, name, low, high, rgb=(0.6, 0.6, 0.6)) -> bpy.types.Object:
-    """An axis-aligned box from corner `low` to corner `high` (m), outward normals."""
-    (x0, y0, z0), (x1, y1, z1) = low, high
-    verts = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
-             (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
-    faces = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts, [], faces)
-    mesh.materials.append(diffuse_material(name + " material", rgb))
-    ob = bpy.data.objects.new(name, mesh)
-    scene.collection.objects.link(ob)
-    return ob
-
-
-CLOSED_HALL_INSIDE = ((-6.0, 6.0), (-3.0, 3.0), (0.0, 5.9))
-"""The closed_hall's inside, (low, high) m along x, y and z."""
-
-
-def closed_hall(scene) -> None:
-    """A closed 12 x 6 x 6 m hall on 30 x 30 m of sunlit ground, lit through four 1.5 x 2 m
-    windows in its south wall onto its floor: about 2% of the sun's view falls inside."""
-    box(scene, "Ground", (-15, -15, -0.3), (15, 15, 0.0), (0.4, 0.45, 0.35))
-    box(scene, "Floor", (-6, -3, 0.0), (6, 3, 0.05), (0.6, 0.5, 0.4))
-    box(scene, "Roof", (-6.4, -3.4, 6.0), (6.4, 3.4, 6.4), (0.7, 0.7, 0.7))
-    box(scene, "Wall north", (-6.4, 3.0, 0.0), (6.4, 3.4, 6.0), (0.8, 0.6, 0.3))
-    box(scene, "Wall west", (-6.4, -3.0, 0.0), (-6.0, 3.0, 6.0), (0.3, 0.4, 0.7))
-    box(scene, "Wall east", (6.0, -3.0, 0.0), (6.4, 3.0, 6.0), (0.8, 0.6, 0.3))
-    box(scene, "Wall south below", (-6.4, -3.4, 0.0), (6.4, -3.0, 3.0), (0.8, 0.6, 0.3))
-    box(scene, "Wall south above", (-6.4, -3.4, 5.0), (6.4, -3.0, 6.0), (0.8, 0.6, 0.3))
-    edges = [-6.4, -5.25, -3.75, -2.25, -0.75, 0.75, 2.25, 3.75, 5.25, 6.4]
-    for index in range(0, len(edges), 2):
-        box(scene, f"Pier {index // 2}", (edges[index], -3.4, 3.0), (edges[index + 1], -3.0, 5.0),
-            (0.8, 0.6, 0.3))
-    sun(scene, direction=(0.1, 0.7, -0.7), strength=5.0)

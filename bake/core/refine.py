@@ -256,7 +256,7 @@ def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
                          error_target: float = 0.0, model: str = "SPOT", landing=None,
-                         history: list | None = None, initial: np.ndarray | None = None):
+                         history: list | None = None):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
     the receivers that steered the splits; estimated_error reports on held-out ones).
 
@@ -267,8 +267,7 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     landing : estimate.Landing, receivers where the bounce light lands in the texels' frame
     (landing.py, seed estimate.LANDING_SEED), with or without a visibility test; None: the
     texels. history : a list to append the run's Splits to (Splits.labels_within gives the
-    labels of smaller budgets). initial : (n,) int64 labels to start from, numbered from 0
-    (connectivity.initial_labels), fewer than the budget; None: one per normal axis.
+    labels of smaller budgets).
     The splits aim at one light per texel of the same model (spots at one spot per texel:
     outdoor blocks, RSM 128, 26.3 % against 30.3 % aimed at Lambertian emitters; Cornell box,
     interior, monastery within a point either way), the reported estimate at Lambertian ones.
@@ -281,8 +280,7 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     steering = _steering(budget)
     texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering,
                      landing=landing, reference=model)
-    labels = (_initial_labels(texels.normals, budget) if initial is None
-              else np.array(initial, dtype=np.int64))
+    labels = _initial_labels(texels.normals, budget)
     splits = Splits(initial=labels.copy(), key=texels.key, steering=steering, budget=budget)
     if history is not None:
         history.append(splits)

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import (area_lights, clustering, connectivity, covered, estimate, landing,
-               light_models, refine, returning, scene_decisions, shadows)
+from . import (area_lights, clustering, covered, estimate, landing, light_models, refine,
+               returning, scene_decisions, shadows)
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
@@ -157,30 +157,12 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
 def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier):
     """Generator of the adaptive mode's labels (n,): an earlier run's where they tell."""
     budget = settings.light_budget or refine.default_budget(rsm.texel_count)
-    initial = _surfaces(rsm, local_m, receivers, budget)
-    labels = None
-    # An earlier run tells only if it started from the same clusters.
-    if earlier is not None and (initial is None or np.array_equal(initial, earlier.initial)):
-        labels = earlier.labels_within(budget)
+    labels = earlier.labels_within(budget) if earlier is not None else None
     if labels is None:
         labels, _ = yield from refine.adaptive_label_steps(
             local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            budget, settings.error_target, settings.light_model, receivers, history,
-            initial)
+            budget, settings.error_target, settings.light_model, receivers, history)
     return labels
-
-
-def _surfaces(rsm, local_m, receivers, budget: int):
-    """The adaptive mode's starting clusters: the RSM's connected surfaces that the landing
-    rays leave from (connectivity.py), or None where the map's image or the rays are not
-    known."""
-    if rsm.pixel_index is None or receivers is None or len(receivers) == 0:
-        return None
-    surface = connectivity.components(rsm.pixel_index, rsm.image_shape, local_m, rsm.normals,
-                                      rsm.texel_size_m)
-    weight = np.bincount(receivers.sources, minlength=rsm.texel_count).astype(np.float64)
-    return connectivity.initial_labels(surface, rsm.normals, weight, rsm.flux_w.sum(axis=1),
-                                       budget)
 
 
 def _colour_match_flux(rsm, settings, limits, sun_color, decisions):
