@@ -63,11 +63,11 @@ def _reference_rows(positions_m, normals, texel_size_m: float, reference: str):
 
 SAMPLES_PER_CLUSTER = 64
 REFERENCE_SAMPLES = 16384
-_CHUNK_ELEMENTS = 65_536
-"""Rows x receivers per kernel call. The kernel is bound by memory traffic: its work arrays
-(0.5 MB each at this size) stay in the CPU's caches, and 20,000 rows x 1,024 receivers take
-0.53 s against 0.92 s with chunks of 1,000,000 (benchmarks/adaptive_speed.py times whole
-bakes; the values are the same to the bit)."""
+_CHUNK_ELEMENTS = 16_384
+"""Rows x receivers per kernel step. The kernel is bound by memory traffic: its four work
+arrays (128 kB each at this size, allocated once per call) stay in the CPU's caches. Chunks of
+65,536 elements whose arrays were allocated anew at every step took 1.3 times as long
+(benchmarks/adaptive_clustering.py times whole bakes)."""
 
 
 def position_hash(positions_m: np.ndarray) -> np.ndarray:
@@ -141,42 +141,99 @@ def landing_rays(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarra
             bounce.reflected_rays(picked_normals, seed), picked)
 
 
+def _receiver_terms(receiver_m: np.ndarray, receiver_normal: np.ndarray):
+    """Receiver columns of the kernel's three products: (5, m) [1, |q|², q], (4, m) [q, 1],
+    (4, m) [n, -n.q], so that each of d², the light's and the receiver's cosines (before
+    dividing by d) is one matrix product against the rows' own columns (_row_terms)."""
+    m = len(receiver_m)
+    return (np.vstack([np.ones(m), np.einsum("ij,ij->i", receiver_m, receiver_m), receiver_m.T]),
+            np.vstack([receiver_m.T, np.ones(m)]),
+            np.vstack([receiver_normal.T, -np.einsum("ij,ij->i", receiver_normal, receiver_m)]))
+
+
+def _row_terms(light_m: np.ndarray, direction: np.ndarray):
+    """Row columns matching _receiver_terms: (s, 5) [|p|², 1, -2p], (s, 4) [a, -a.p],
+    (s, 4) [p, 1] for lights at p (s, 3) with axes a (s, 3)."""
+    ones = np.ones((len(light_m), 1))
+    return (np.hstack([np.einsum("ij,ij->i", light_m, light_m)[:, None], ones, -2.0 * light_m]),
+            np.hstack([direction, -np.einsum("ij,ij->i", direction, light_m)[:, None]]),
+            np.hstack([light_m, ones]))
+
+
+def _profile(rows, part: slice, soften_m2: np.ndarray, lambertian: bool, columns,
+             work: np.ndarray) -> np.ndarray:
+    """(s, m) profile(c) cos_r / (d² + soften) of the rows `part` of _row_terms `rows` at the
+    receivers of _receiver_terms `columns`: irradiance x pi / flux, in work (4, >= s, m).
+    Products, not an (s, m, 3) array: positions are level-local, so d² = |p|² + |q|² - 2 p.q
+    loses nothing that matters against the texel size squared. Lambertian:
+    c cos_r = max(a.(q-p), 0) max(n.(p-q), 0) / d²; a spot's 3c² - 2c³ needs c itself
+    (clipped to 1 against rounding)."""
+    count = len(rows[0][part])
+    d2, out, cos_r, spare = (array[:count] for array in work)
+    np.matmul(rows[0][part], columns[0], out=d2)
+    np.matmul(rows[1][part], columns[1], out=out)
+    np.matmul(rows[2][part], columns[2], out=cos_r)
+    np.maximum(d2, 1e-30, out=d2)
+    np.maximum(out, 0.0, out=out)
+    np.maximum(cos_r, 0.0, out=cos_r)
+    if lambertian:
+        out *= cos_r
+        np.add(d2, soften_m2[part, None], out=cos_r)
+        cos_r *= d2
+        out /= cos_r
+        return out
+    np.sqrt(d2, out=spare)
+    out /= spare
+    np.minimum(out, 1.0, out=out)
+    cos_r /= spare
+    np.multiply(out, -2.0, out=spare)
+    spare += 3.0
+    spare *= out
+    spare *= out
+    spare *= cos_r
+    d2 += soften_m2[part, None]
+    spare /= d2
+    return spare
+
+
 def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
                radius2_m2: np.ndarray, lambertian: np.ndarray, receiver_m: np.ndarray,
-               receiver_normal: np.ndarray, texel_size_m: float) -> np.ndarray:
-    """Irradiance (s, m) W/m² at m receivers from s lights.
+               receiver_normal: np.ndarray, texel_size_m: float,
+               group: np.ndarray | None = None) -> np.ndarray:
+    """Irradiance (s, m) W/m² at m receivers from s lights, or with `group` (s,) int64
+    ascending the sum over each group's lights, (group[-1] + 1, m).
 
     light_m, direction : (s, 3) position m and unit axis; flux_w : (s,) W (one channel or a
     sum); radius2_m2 : (s,) the light's radius squared; lambertian : (s,) bool, profile c
-    (else the spot's 3c^2 - 2c^3). receiver_m, receiver_normal : (m, 3).
+    (else the spot's 3c^2 - 2c^3). receiver_m, receiver_normal : (m, 3). Computed in chunks
+    of _CHUNK_ELEMENTS, each group's sum as one matrix product of its chunk.
     """
-    # Dot products as matrix products (no (s, m, 3) array): d^2 = |q|^2 + |p|^2 - 2 p.q, and
-    # positions are level-local, so the expansion loses nothing that matters against t^2.
-    d2 = (np.einsum("ij,ij->i", light_m, light_m)[:, None]
-          + np.einsum("ij,ij->i", receiver_m, receiver_m)[None, :] - 2.0 * light_m @ receiver_m.T)
-    np.maximum(d2, 0.0, out=d2)
-    inv = 1.0 / np.sqrt(np.maximum(d2, 1e-30))
-    c = direction @ receiver_m.T
-    c -= np.einsum("ij,ij->i", direction, light_m)[:, None]
-    c *= inv
-    np.clip(c, 0.0, 1.0, out=c)
-    cos_r = light_m @ receiver_normal.T
-    cos_r -= np.einsum("ij,ij->i", receiver_normal, receiver_m)[None, :]
-    cos_r *= inv
-    np.clip(cos_r, 0.0, None, out=cos_r)
-    shape = np.where(lambertian[:, None], c, c * c * (3.0 - 2.0 * c))
-    d2 += radius2_m2[:, None] + texel_size_m ** 2
-    return (flux_w[:, None] / np.pi) * shape * cos_r / d2
-
-
-def _chunked_irradiance(light_m, direction, flux_w, radius2, lambertian, rx_m, rx_n,
-                        texel_size_m):
-    rows = max(1, _CHUNK_ELEMENTS // max(len(rx_m), 1))
-    out = np.empty((len(light_m), len(rx_m)))
-    for start in range(0, len(light_m), rows):
-        part = slice(start, start + rows)
-        out[part] = irradiance(light_m[part], direction[part], flux_w[part], radius2[part],
-                               lambertian[part], rx_m, rx_n, texel_size_m)
+    m = len(receiver_m)
+    columns = _receiver_terms(np.asarray(receiver_m, dtype=np.float64),
+                              np.asarray(receiver_normal, dtype=np.float64))
+    lambertian = np.asarray(lambertian, dtype=bool)
+    groups = len(light_m) if group is None else (int(group[-1]) + 1 if len(group) else 0)
+    out = np.zeros((groups, m))
+    step = max(1, _CHUNK_ELEMENTS // max(m, 1))
+    work = np.empty((4, min(step, len(light_m)), m))
+    for kind in (True, False):
+        chosen = np.flatnonzero(lambertian == kind)
+        if len(chosen) == 0:
+            continue
+        rows = _row_terms(light_m[chosen], direction[chosen])
+        weight = flux_w[chosen] / np.pi
+        soften = radius2_m2[chosen] + texel_size_m ** 2
+        for start in range(0, len(chosen), step):
+            part = slice(start, start + step)
+            profile = _profile(rows, part, soften, kind, columns, work)
+            if group is None:
+                out[chosen[part]] = weight[part, None] * profile
+                continue
+            member = group[chosen[part]]
+            first = int(member[0])
+            summing = np.zeros((int(member[-1]) - first + 1, len(member)))
+            summing[member - first, np.arange(len(member))] = weight[part]
+            out[first:first + len(summing)] += summing @ profile
     return out
 
 
@@ -190,25 +247,15 @@ def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_si
     scale = flux_w.sum() / max(flux_w[chosen].sum(), 1e-300)
     rows_m, rows_lambertian = _reference_rows(positions_m[chosen], normals[chosen], texel_size_m,
                                         reference)
-    return _chunked_irradiance(rows_m, normals[chosen], flux_w[chosen] * scale,
-                               np.zeros(len(chosen)), rows_lambertian, rx_m, rx_n,
-                               texel_size_m).sum(axis=0)
+    return irradiance(rows_m, normals[chosen], flux_w[chosen] * scale, np.zeros(len(chosen)),
+                      rows_lambertian, rx_m, rx_n, texel_size_m,
+                      group=np.zeros(len(chosen), dtype=np.int64))[0]
 
 
-def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.ndarray,
-                        direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
-                        model: str, area_m2: np.ndarray, texel_size_m: float,
-                        reference: str = LAMBERTIAN,
-                        visibility: np.ndarray | None = None) -> np.ndarray:
-    """Difference vectors (k, m) W/m²: cluster light minus its texels (each one light of
-    model `reference`) at the receivers. visibility : (k,) share of each cluster's light
-    that gets out (cluster_visibility), None for all of it.
-
-    members : texel indices grouped by cluster, each group in ascending key order;
-    starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
-    position (on its surface, before the model's offset) and axis; area_m2 : (k,).
-    flux_w : (n,) W per texel (channel sum).
-    """
+def samples(members: np.ndarray, starts: np.ndarray, flux_w: np.ndarray):
+    """The texels that stand for each cluster: (sampled members (s,), their group (s,)
+    ascending, scale (k,) = cluster flux / sampled flux, cluster flux (k,) W): the first
+    SAMPLES_PER_CLUSTER of each group. members, starts as in cluster_differences."""
     k = len(starts)
     counts = np.diff(np.append(starts, len(members)))
     group = np.repeat(np.arange(k), counts)
@@ -217,26 +264,55 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     s_members, s_group = members[sampled], group[sampled]
     cluster_flux = np.bincount(group, weights=flux_w[members], minlength=k)
     sample_flux = np.bincount(s_group, weights=flux_w[s_members], minlength=k)
-    scale = cluster_flux / np.where(sample_flux > 0, sample_flux, 1.0)
+    return (s_members, s_group, cluster_flux / np.where(sample_flux > 0, sample_flux, 1.0),
+            cluster_flux)
+
+
+def light_irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
+                     model: str, area_m2: np.ndarray, texel_size_m: float, rx_m,
+                     rx_n) -> np.ndarray:
+    """(k, m) W/m² of each cluster's light of `model` at the receivers: light_m, direction
+    (k, 3) on its surface, before the model's offset; flux_w (k,) W; area_m2 (k,)."""
     offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
     is_area = model == "AREA"
     # A spot's size is its radius; an area light's near field is softened by the radius of
     # a disk of its area.
     radius_m = light_models.equal_area_radius_m(area_m2) if is_area else size_m
-    # Rows: every cluster's light (+), then every sampled texel's own emitter (-).
-    texel_m, texel_lambertian = _reference_rows(positions_m[s_members], normals[s_members],
-                                          texel_size_m, reference)
-    rows_m = np.vstack([light_m + direction * offset_m[:, None], texel_m])
-    rows_dir = np.vstack([direction, normals[s_members]])
+    return irradiance(light_m + direction * offset_m[:, None], direction, flux_w,
+                      radius_m ** 2, np.full(len(light_m), is_area), rx_m, rx_n, texel_size_m)
+
+
+def texel_sums(texels: np.ndarray, slot: np.ndarray, positions_m, normals, flux_w, rx_m,
+               rx_n, texel_size_m: float, reference: str = LAMBERTIAN) -> np.ndarray:
+    """(slot[-1] + 1, m) W/m²: per slot, the irradiance of its texels (s,), each one light of
+    model `reference` with its own flux, at the receivers. slot : (s,) ascending."""
+    rows_m, lambertian = _reference_rows(positions_m[texels], normals[texels], texel_size_m,
+                                         reference)
+    return irradiance(rows_m, normals[texels], flux_w[texels], np.zeros(len(texels)),
+                      lambertian, rx_m, rx_n, texel_size_m, group=slot)
+
+
+def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.ndarray,
+                        direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
+                        model: str, area_m2: np.ndarray, texel_size_m: float,
+                        reference: str = LAMBERTIAN,
+                        visibility: np.ndarray | None = None) -> np.ndarray:
+    """Difference vectors (k, m) W/m²: cluster light minus its texels (each one light of
+    model `reference`; the samples that stand for them, scaled to the cluster's flux) at
+    the receivers. visibility : (k,) share of each cluster's light that gets out
+    (cluster_visibility), None for all of it.
+
+    members : texel indices grouped by cluster, each group in ascending key order;
+    starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
+    position (on its surface, before the model's offset) and axis; area_m2 : (k,).
+    flux_w : (n,) W per texel (channel sum).
+    """
+    s_members, s_group, scale, cluster_flux = samples(members, starts, flux_w)
     light_flux = cluster_flux if visibility is None else cluster_flux * visibility
-    rows_flux = np.concatenate([light_flux, -flux_w[s_members] * scale[s_group]])
-    rows_r2 = np.concatenate([radius_m ** 2, np.zeros(len(s_members))])
-    rows_lambertian = np.concatenate([np.full(k, is_area), texel_lambertian])
-    energy = _chunked_irradiance(rows_m, rows_dir, rows_flux, rows_r2, rows_lambertian, rx_m, rx_n,
-                                 texel_size_m)
-    # Every group has at least one sample, and groups are contiguous and ascending.
-    sample_starts = np.flatnonzero(np.diff(s_group, prepend=-1))
-    return energy[:k] + np.add.reduceat(energy[k:], sample_starts, axis=0)
+    return (light_irradiance(light_m, direction, light_flux, model, area_m2, texel_size_m,
+                             rx_m, rx_n)
+            - scale[:, None] * texel_sums(s_members, s_group, positions_m, normals, flux_w,
+                                          rx_m, rx_n, texel_size_m, reference))
 
 
 def cluster_visibility(landing: Landing, members: np.ndarray, starts: np.ndarray,

@@ -15,6 +15,7 @@ estimated_error reports on a bake's lights at receivers that did not steer the s
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -81,18 +82,36 @@ class _Texels:
         else:
             self.rx_m, self.rx_n = estimate.receivers(self.positions_m, self.normals,
                                                       self.key, receivers, held_out=held_out)
-        self.reference = estimate.reference_irradiance(
+
+    @cached_property
+    def reference(self) -> np.ndarray:
+        """(m,) W/m² of one light per texel at the receivers (estimate.reference_irradiance):
+        only the error needs it, not the splits, so it is made when first asked for."""
+        return estimate.reference_irradiance(
             self.positions_m, self.normals, self.scalar_flux_w, self.key, self.rx_m, self.rx_n,
-            self.texel_size_m, reference=reference)
+            self.texel_size_m, reference=self.reference_model)
 
     def groups(self, labels: np.ndarray, ids: np.ndarray | None = None):
         """(members, starts, group ids): the texels of clusters `ids` (all if None), grouped
         by label ascending, each group in ascending key order."""
-        members = (np.arange(len(labels)) if ids is None
-                   else np.flatnonzero(np.isin(labels, ids)))
-        members = members[np.lexsort((self.key[members], labels[members]))]
+        members = self.by_key
+        count = int(labels.max()) + 1 if len(labels) else 0
+        if ids is not None:
+            chosen = np.zeros(count, dtype=bool)
+            chosen[ids] = True
+            members = members[chosen[labels[members]]]
+        # A stable sort by label of the texels in key order: ordered as (label, key, index).
+        # (NumPy sorts 16-bit integers stably by radix, in one pass.)
+        by_label = labels[members]
+        members = members[np.argsort(by_label.astype(np.uint16) if count <= 65536 else by_label,
+                                     kind="stable")]
         starts = np.flatnonzero(np.diff(labels[members], prepend=-1))
         return members, starts, labels[members[starts]]
+
+    @cached_property
+    def by_key(self) -> np.ndarray:
+        """(n,) the texels in ascending key order, ties in index order."""
+        return np.argsort(self.key, kind="stable")
 
     def anchors(self, members: np.ndarray, starts: np.ndarray):
         """Per group: (the texel nearest the group's mean position, unit normal sum)."""
@@ -108,7 +127,9 @@ class _Texels:
         # key breaks the ties of a symmetric cluster.
         rounded = np.round(np.einsum("ij,ij->i", offset, offset)
                            / self.texel_size_m ** 2 * 1e6)
-        nearest = np.lexsort((self.key[members], rounded, group))[starts]
+        # Members are in key order within their group: the first of a group's nearest.
+        nearest = np.flatnonzero(rounded == np.minimum.reduceat(rounded, starts)[group])
+        nearest = nearest[np.searchsorted(group[nearest], np.arange(len(starts)))]
         return members[nearest], normal
 
     def differences(self, members, starts, model: str, anchors=None) -> np.ndarray:
@@ -148,16 +169,21 @@ class _Texels:
                             model: str) -> np.ndarray:
         """estimate.cluster_differences of lights on their surface at light_m (k, 3), each
         dimmed by the share of its texels' landing receivers that it cannot see."""
-        visibility = None
-        if self.landing is not None:
-            offset_m, _ = light_models.geometry(model, area_m2, self.texel_size_m)
-            visibility = estimate.cluster_visibility(
-                self.landing, members, starts, light_m + direction * offset_m[:, None],
-                len(self.positions_m))
         return estimate.cluster_differences(
             members, starts, light_m, direction, self.positions_m, self.normals,
             self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area_m2,
-            self.texel_size_m, self.reference_model, visibility)
+            self.texel_size_m, self.reference_model,
+            self.visibility(members, starts, light_m, direction, area_m2, model))
+
+    def visibility(self, members, starts, light_m, direction, area_m2, model: str):
+        """(k,) share of each group's landing receivers its light (on its surface at light_m
+        (k, 3)) sees, or None without landing receivers (estimate.cluster_visibility)."""
+        if self.landing is None:
+            return None
+        offset_m, _ = light_models.geometry(model, area_m2, self.texel_size_m)
+        return estimate.cluster_visibility(self.landing, members, starts,
+                                           light_m + direction * offset_m[:, None],
+                                           len(self.positions_m))
 
 
 def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
@@ -256,9 +282,11 @@ def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
                          error_target: float = 0.0, model: str = "SPOT", landing=None,
-                         history: list | None = None):
+                         history: list | None = None, report_error: bool = True):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
-    the receivers that steered the splits; estimated_error reports on held-out ones).
+    the receivers that steered the splits; estimated_error reports on held-out ones). With
+    report_error False the error is None, unless error_target needs it: the splits alone need
+    no reference (a bake reports the held-out estimate only).
 
     positions_m (n, 3) m, normals (n, 3) unit, flux_w (n, 3) W, area_m2 (n,) m² as in
     clustering.cluster; texel_size_m : the RSM's texel edge, m; budget >= 1 lights;
@@ -286,9 +314,9 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
         history.append(splits)
     k = int(labels.max()) + 1
     clusters = _Clusters(texels, model, capacity=max(budget, k))
-    clusters.evaluate(labels, None)
-    total = clusters.diffs[:k].sum(axis=0)
-    error = estimate.relative_error(total, texels.reference)
+    diffs = clusters.evaluate(labels, None)
+    total = diffs.sum(axis=0) if report_error or error_target > 0.0 else None
+    error = estimate.relative_error(total, texels.reference) if error_target > 0.0 else None
     while k < budget and not (error_target > 0.0 and error <= error_target):
         yield k / budget
         ranked = clusters.ranked(k, take=min(budget - k, max(1, int(SPLIT_SHARE * k))))
@@ -299,35 +327,104 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
         if not changed:
             continue
         clusters.resplit(labels, np.array(changed), total)
+        if error_target > 0.0:
+            error = estimate.relative_error(total, texels.reference)
+    if report_error:
         error = estimate.relative_error(total, texels.reference)
     return _numbered(labels, texels.key), error
 
 
 class _Clusters:
-    """What an adaptive run knows of each cluster, by label (capacity rows): its difference
-    vector at the steering receivers, its split priority (estimated error, for area lights
-    weighted by the share of its flux outside its rectangle), its smallest key, and whether it
-    has texels to split."""
+    """What an adaptive run knows of each cluster, by label (capacity rows): its light (on
+    its anchor, the flux that gets out), the summed irradiance of the texels that stand for it
+    (estimate.samples, each with its own flux) at the steering receivers and the scale to its
+    flux, its split priority (estimated error, for area lights weighted by the share of its
+    flux outside its rectangle), its smallest key, and whether it has texels to split. A
+    split's two halves hold their parent's samples between them (each half's first keys
+    include those of its parent's that it got), so their sums take the parent's instead of
+    casting those texels' light again: the half with fewer of them sums its own, the other
+    takes the parent's sum less that."""
 
     def __init__(self, texels: _Texels, model: str, capacity: int):
         self.texels, self.model = texels, model
-        self.diffs = np.zeros((capacity, len(texels.rx_m)))
+        self.sums = np.zeros((capacity, len(texels.rx_m)))
+        self.scale = np.zeros(capacity)
+        self.light_m, self.direction = np.zeros((capacity, 3)), np.zeros((capacity, 3))
+        self.light_flux_w, self.area_m2 = np.zeros(capacity), np.zeros(capacity)
         self.priority = np.zeros(capacity)
         self.first_key = np.zeros(capacity, dtype=np.uint64)
         self.splittable = np.ones(capacity, dtype=bool)
+        self.sampled = np.zeros(len(texels.positions_m), dtype=bool)
 
-    def evaluate(self, labels: np.ndarray, ids: np.ndarray | None):
-        """Estimate the clusters `ids` (all if None) of labels (n,) again."""
+    def differences(self, ids: np.ndarray) -> np.ndarray:
+        """(len(ids), m) difference vectors of the clusters ids as last estimated."""
+        texels = self.texels
+        return (estimate.light_irradiance(
+            self.light_m[ids], self.direction[ids], self.light_flux_w[ids], self.model,
+            self.area_m2[ids], texels.texel_size_m, texels.rx_m, texels.rx_n)
+            - self.scale[ids, None] * self.sums[ids])
+
+    def evaluate(self, labels: np.ndarray, ids: np.ndarray | None,
+                 pairs: np.ndarray | None = None) -> np.ndarray:
+        """Estimate the clusters `ids` (all if None) of labels (n,) again; returns their
+        difference vectors (len(ids), m) in label order. pairs : ids is (parent, new
+        cluster, ...) of this round's splits, whose parents' sums the halves take."""
         texels = self.texels
         members, starts, found = texels.groups(labels, ids)
         anchors = texels.anchors(members, starts)
-        self.diffs[found] = texels.differences(members, starts, self.model, anchors)
-        self.priority[found] = np.abs(self.diffs[found]).sum(axis=1)
+        s_members, s_group, scale, cluster_flux = estimate.samples(members, starts,
+                                                                   texels.scalar_flux_w)
+        self._keep_lights(members, starts, found, anchors, cluster_flux)
+        if pairs is None:
+            sums = estimate.texel_sums(s_members, s_group, texels.positions_m, texels.normals,
+                                       texels.scalar_flux_w, texels.rx_m, texels.rx_n,
+                                       texels.texel_size_m, texels.reference_model)
+        else:
+            sums = self._split_sums(np.argsort(pairs, kind="stable"), pairs[0::2], s_members,
+                                    s_group)
+        self.sampled[members] = False
+        self.sampled[s_members] = True
+        self.sums[found], self.scale[found] = sums, scale
+        diffs = self.differences(found)
+        self.priority[found] = np.abs(diffs).sum(axis=1)
         if self.model == "AREA":
             self.priority[found] *= 1.0 + OUTSIDE_WEIGHT * texels.outside_share(members, starts,
                                                                                 anchors)
         self.first_key[found] = texels.key[members[starts]]
         self.splittable[found] = np.diff(np.append(starts, len(members))) > 1
+        return diffs
+
+    def _keep_lights(self, members, starts, found, anchors, cluster_flux):
+        """Each group's light: on its anchor, its area, the flux that gets out."""
+        texels = self.texels
+        anchor, normal = anchors
+        light_m = texels.positions_m[anchor]
+        area = np.add.reduceat(texels.area_m2[members], starts)
+        visibility = texels.visibility(members, starts, light_m, normal, area, self.model)
+        self.light_m[found], self.direction[found], self.area_m2[found] = light_m, normal, area
+        self.light_flux_w[found] = (cluster_flux if visibility is None
+                                    else cluster_flux * visibility)
+
+    def _split_sums(self, order, parents, s_members, s_group) -> np.ndarray:
+        """(g, m) texel sums of the g groups (the halves of this round's splits, in label
+        order: group j is entry order[j] of (parent, new, ...)); parents (g / 2,)."""
+        texels = self.texels
+        g = len(order)
+        pair, side = order // 2, order % 2
+        reused = self.sampled[s_members]  # among its parent's samples
+        held = np.zeros((g // 2, 2))
+        held[pair, side] = np.bincount(s_group, weights=reused, minlength=g)
+        direct = side == np.argmin(held, axis=1)[pair]  # the half that sums its own
+        keep = ~reused | direct[s_group]
+        slot = np.where(reused, g + pair[s_group], s_group)[keep]
+        rows = np.argsort(slot, kind="stable")
+        found = np.zeros((g + g // 2, len(texels.rx_m)))
+        summed = estimate.texel_sums(s_members[keep][rows], slot[rows], texels.positions_m,
+                                     texels.normals, texels.scalar_flux_w, texels.rx_m,
+                                     texels.rx_n, texels.texel_size_m, texels.reference_model)
+        found[:len(summed)] = summed
+        shared = found[g:][pair]
+        return found[:g] + np.where(direct[:, None], shared, self.sums[parents][pair] - shared)
 
     def ranked(self, k: int, take: int) -> np.ndarray:
         """Up to `take` of clusters 0..k-1 that can split and have an error, the largest
@@ -336,13 +433,14 @@ class _Clusters:
         order = np.lexsort((self.first_key[candidates], -self.priority[candidates]))
         return candidates[order][:take]
 
-    def resplit(self, labels: np.ndarray, changed: np.ndarray, total: np.ndarray):
+    def resplit(self, labels: np.ndarray, changed: np.ndarray, total: np.ndarray | None):
         """After a round's splits, changed (parent, new cluster, ...): estimate them again
-        and update total, the summed difference vectors, in place."""
-        parents = changed[0::2]
-        total -= self.diffs[parents].sum(axis=0)
-        self.evaluate(labels, changed)
-        total += self.diffs[changed].sum(axis=0)
+        and update total, the summed difference vectors, in place (None: not kept)."""
+        if total is not None:
+            total -= self.differences(changed[0::2]).sum(axis=0)
+        diffs = self.evaluate(labels, changed, pairs=changed)
+        if total is not None:
+            total += diffs.sum(axis=0)
 
 
 def _split_round(texels: _Texels, labels: np.ndarray, ranked: np.ndarray, k: int,

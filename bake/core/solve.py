@@ -161,7 +161,8 @@ def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier):
     if labels is None:
         labels, _ = yield from refine.adaptive_label_steps(
             local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            budget, settings.error_target, settings.light_model, receivers, history)
+            budget, settings.error_target, settings.light_model, receivers, history,
+            report_error=False)
     return labels
 
 
