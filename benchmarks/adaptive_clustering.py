@@ -135,7 +135,7 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     indirect_spotlights.register()
     print(f"RSM {args.resolution}, fastest of {args.repeat}, seconds before / after (ratio)")
-    print("| cores | level | lights | lights made | clustering s | rest of the cluster stage s "
+    print("| cores | level | light model | lights | clustering s | rest of the cluster stage s "
           "| self-estimate s | whole bake s | same lights | same estimate | load average |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, busy in (("idle", contextlib.nullcontext()),
