@@ -311,3 +311,30 @@ def test_no_lights_get_no_rectangles():
     placed = area_lights.area_placement(none, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
     assert [getattr(placed, field.name).shape for field in dataclasses.fields(placed)] == [
         (0,), (0, 3), (0, 2), (0, 3)]
+
+
+@pytest.mark.parametrize("model", ["SPOT", "AREA"])
+def test_split_halves_that_take_their_parents_sums_match_a_fresh_estimate(model):
+    # Each round a split's halves sum their samples' light partly from their parent's sum
+    # (the parent's samples are split between them); after many rounds every cluster's
+    # difference vector must still be what estimating it from scratch gives.
+    p, n, f, a, t = _room()
+    texels = refine._Texels(p, n, f, a, t, reference=model)
+    labels = refine._initial_labels(texels.normals, 200)
+    k = int(labels.max()) + 1
+    clusters = refine._Clusters(texels, model, capacity=200)
+    clusters.evaluate(labels, None)
+    for _ in range(40):
+        if k >= 120:
+            break
+        ranked = clusters.ranked(k, take=min(120 - k, max(1, int(refine.SPLIT_SHARE * k))))
+        changed, _, k = refine._split_round(texels, labels, ranked, k, clusters.splittable)
+        clusters.resplit(labels, np.array(changed), None)
+    assert k == 120
+    members, starts, found = texels.groups(labels)
+    fresh = texels.differences(members, starts, model)
+    kept = clusters.differences(found)
+    np.testing.assert_allclose(kept, fresh, rtol=1e-9, atol=1e-12 * np.abs(fresh).max())
+    # The samples of a cluster's first keys are reused: a parent of more than 64 texels had
+    # some of them, so the test has exercised both halves' ways of summing.
+    assert (np.diff(np.append(starts, len(members))) > estimate.SAMPLES_PER_CLUSTER).any()
