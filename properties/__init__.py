@@ -267,6 +267,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         name="Estimated Error", default=0.0, subtype="FACTOR", options=_HIDDEN,
         description="The last bake's estimated error against one light per texel (no "
                     "rendering, no shadows)")
+    last_estimated_range: FloatVectorProperty(
+        name="Estimated Error Range", size=2, default=(0.0, 0.0), options=_HIDDEN,
+        description="The error the last bake shows: the range renders measured against "
+                    "its estimate")
     last_decisions: StringProperty(
         name="Decisions", default="", options=_HIDDEN,
         description="What the last bake decided to simulate and why, one line each")
@@ -275,7 +279,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         description="The last bake's decisions without the reasons, one line each")
     last_suns: StringProperty(
         name="Suns", default="", options=_HIDDEN,
-        description="The last bake's figures per sun (JSON: sun, lights, estimated error)")
+        description="The last bake's figures per sun (JSON: sun, lights, estimated error "
+                    "and its range)")
     # The last evaluation (bake/evaluation/evaluate.py); relative figures (metrics.py).
     eval_done: BoolProperty(name="Evaluated", default=False, options=_HIDDEN)
     eval_error: FloatProperty(
@@ -348,6 +353,7 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_resolution = report.settings["resolution"]
         self.last_mode = report.settings["mode"]
         self.last_estimated_error = report.estimated_error
+        self.last_estimated_range = report.estimated_range
         self.last_decisions = "\n".join(report.decision_lines())
         self.last_max_bounces = report.settings.get("max_bounces", 1)
         self.last_kept = report.kept_lights
@@ -355,7 +361,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
                                              for decision in report.decisions)
         self.last_suns = json.dumps([
             {"sun": sun.get("sun", ""), "lights": sun.get("lights", 0),
-             "estimated_error": sun.get("estimated_error"), "skipped": sun.get("skipped", "")}
+             "estimated_error": sun.get("estimated_error"),
+             "estimated_range": sun.get("estimated_range"), "skipped": sun.get("skipped", "")}
             for sun in report.suns])
         count_lights(self.id_data)
 

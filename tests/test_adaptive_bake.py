@@ -37,7 +37,10 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     assert report.flux_relative_error < 1e-5
     # Against one Lambertian light per texel: spots also carry their profile's difference.
     assert 0.0 < report.estimated_error < 0.4
-    assert "estimated error against one light per texel" in report.summary()
+    low, high = report.estimated_range
+    assert low < report.estimated_error < high
+    assert (f"estimated error {100 * low:.0f}–{100 * high:.0f}% (against one light per "
+            f"texel {100 * report.estimated_error:.1f}%)") in report.summary()
     (decision,) = [d for d in report.decisions if d["effect"] == "light budget"]
     assert decision["figures"]["light_budget"] == budget
     first = [tuple(ob.location) for ob in _lights(cornell)]
@@ -50,6 +53,8 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     cornell.indirect_spotlights.store_report(report)
     assert cornell.indirect_spotlights.last_estimated_error == pytest.approx(
         report.estimated_error, rel=1e-6)
+    assert tuple(cornell.indirect_spotlights.last_estimated_range) == pytest.approx(
+        report.estimated_range, rel=1e-6)
 
 
 def test_area_model_emits_square_lights_of_power_flux_and_switches_back(cornell):
@@ -139,9 +144,11 @@ def test_command_line_adaptive_area_bake_reports_its_estimate(cornell, tmp_path,
                             "--mode", "adaptive", "--light-model", "area",
                             "--error-target", "0.15"])
     assert code == 0
-    assert "estimated error against one light per texel" in capsys.readouterr().err
+    assert "% (against one light per texel" in capsys.readouterr().err
     with open(report, encoding="utf-8") as stream:
         data = json.load(stream)
     assert data["settings"]["light_model"] == "AREA" and data["settings"]["mode"] == "adaptive"
     assert 0.0 < data["estimated_error"] and "estimated_error" in data["suns"][0]
+    assert data["estimated_range"][0] < data["estimated_error"] < data["estimated_range"][1]
+    assert data["suns"][0]["estimated_range"] == data["estimated_range"]  # one sun
     assert cli.execute_cli(["bake", "--output", output, "--light-model", "cone"]) != 0

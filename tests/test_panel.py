@@ -112,9 +112,9 @@ def _report(**changes):
         seconds={"total": 12.5, "capture": 5.0, "cluster": 6.0, "emit": 1.5},
         settings={"resolution": 512, "mode": "thesis", "max_bounces": 1},
         suns=[{"sun": "A sun lamp whose name is as long as Blender lets a name be, 63 c",
-               "lights": 12345, "estimated_error": 0.273},
+               "lights": 12345, "estimated_error": 0.273, "estimated_range": [0.068, 0.371]},
               {"sun": "Moon", "texels": 0, "lights": 0, "skipped": "dark"}],
-        blender_version="x", estimated_error=0.273,
+        blender_version="x", estimated_error=0.273, estimated_range=[0.068, 0.371],
         decisions=[Decision("bounce 2", decided, why).as_dict(),
                    Decision("colour test", "thesis's fixed limit", "asked for").as_dict(),
                    Decision("return light", "none", why).as_dict()])
@@ -131,7 +131,7 @@ def test_the_top_shows_the_sun_a_preset_the_bake_button_and_one_result_line(empt
     assert top.operators()[0] == "indirect_spotlights.bake"
     ((line, topic),) = top.explained()
     lights = len(emit.generated_lights(empty_scene))
-    assert re.fullmatch(rf"{lights:,} lights in \d+\.\d s, est\. error \d+%", line)
+    assert re.fullmatch(rf"{lights:,} lights in \d+\.\d s, est\. error \d+–\d+%", line)
     assert topic == "result"
     text = panel.explanation(settings, topic)
     assert "estimated error" in text and "without rendering" in text and "\n" not in text
@@ -214,7 +214,7 @@ def test_decisions_show_a_short_line_with_the_full_text_as_tooltip(empty_scene):
         assert not any(word in text.lower() for word in METHOD_WORDS), text
     suns = [text for text in draw(panel.VIEW3D_PT_indirect_spotlights_results).texts()
             if "lights" in text and ":" in text]
-    assert suns[0].endswith(": 12,345 lights, est. error 27%") and suns[1] == "Moon: dark, no lights"
+    assert suns[0].endswith(": 12,345 lights, est. error 7–37%") and suns[1] == "Moon: dark, no lights"
 
 
 def _addon_properties():

@@ -18,6 +18,7 @@ import bpy
 from bpy.props import StringProperty
 
 from ..bake.blender.emit import is_edited, kept_by_partner
+from ..bake.core.estimate import range_text
 from ..bake.evaluation.cost import next_resolution_step
 
 EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)
@@ -37,12 +38,14 @@ _PLAIN_WORDS = (
 )
 
 ESTIMATE_TEXT = (
-    "The estimate says how far the lights' light on the level is from one light per sample "
-    "of the sun's view, worked out without rendering or shadows. It overstates the rendered "
-    "error (Cornell box at resolution 128: 50% estimated, 35% rendered) but ranks two bakes "
-    "of one level the right way round; Evaluate measures against Cycles. It is shown for "
-    "Clustered and Adaptive bakes of one bounce: a Reference bake is what it compares with, "
-    "and further bounces are not in it")
+    "The estimate is how far the lights' light on the level is from one light per sample of "
+    "the sun's view, worked out without rendering or shadows; the range shown is where the "
+    "error rendered against Cycles lay for that estimate on the levels measured (a lone "
+    "figure was off by up to 3.7 times). It is for the level's bounce light as a whole: a "
+    "part that gets a small share of it can be much worse (a hall lit through high windows, "
+    "seen from inside: 1-11% shown, 36% rendered). Evaluate measures the camera's view. It is "
+    "shown for Clustered and Adaptive bakes of one bounce: a Reference bake is what it "
+    "compares with, and further bounces are not in it")
 
 
 def plain(text: str) -> str:
@@ -72,7 +75,7 @@ def result_line(settings) -> str:
         return ""
     line = f"{settings.light_count:,} lights in {settings.last_seconds:.1f} s"
     if estimate_is_shown(settings):
-        line += f", est. error {settings.last_estimated_error:.0%}"
+        line += f", est. error {range_text(*settings.last_estimated_range)}"
     return fit(line)
 
 
@@ -99,8 +102,8 @@ def sun_lines(settings) -> list[str]:
             lines.append(fit(f"{sun['sun']}: {sun['skipped']}, no lights"))
             continue
         text = f"{sun['lights']:,} lights"
-        if estimate_is_shown(settings) and sun["estimated_error"] is not None:
-            text += f", est. error {sun['estimated_error']:.0%}"
+        if estimate_is_shown(settings) and sun.get("estimated_range") is not None:
+            text += f", est. error {range_text(*sun['estimated_range'])}"
         name = fit(sun["sun"])[:max(8, LABEL_CHARS - len(text) - 2)]
         lines.append(fit(f"{name}: {text}"))
     return lines
@@ -125,8 +128,9 @@ def explanation(settings, topic: str) -> str:
                    f"{settings.last_resolution}; {settings.light_count:,} bounce lights in "
                    f"the scene, {settings.kept_count:,} of them kept or edited")
         if estimate_is_shown(settings):
-            return (f"{seconds}; estimated error {settings.last_estimated_error:.1%}. "
-                    f"{ESTIMATE_TEXT}")
+            return (f"{seconds}; estimated error "
+                    f"{range_text(*settings.last_estimated_range)} (against one light per "
+                    f"sample {settings.last_estimated_error:.1%}). {ESTIMATE_TEXT}")
         return (f"{seconds}. No estimated error: it is worked out for Clustered and "
                 f"Adaptive bakes of one bounce only")
     if kind == "decision":

@@ -207,7 +207,8 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
                                 start + 0.3 * share, 0.6 * share)
     baked.decisions += solved.decisions
     # The self-estimate waits until the lights are out (bake_steps).
-    baked.estimates.append((len(baked.sun_figures), solved.lights, solved.local_m, rsm))
+    baked.estimates.append((len(baked.sun_figures), solved.lights, solved.local_m, rsm,
+                            solved.area))
     baked.seconds["cluster"] += time.perf_counter() - tick
     baked.batches.append(_batch(sun, rsm, solved, settings))
     baked.flux_texels_w += rsm.total_flux_w
@@ -295,19 +296,21 @@ def _further_bounces(inputs: _Inputs, sun: capture.Sun, rsm, solved: SunLights,
 
 def _estimated_error(level: Level, baked: _Baked, light_model: str) -> float:
     """The bake's estimated error (refine.estimated_error at held-out receivers), weighted
-    by each sun's flux; each sun's own goes into its figures."""
+    by each sun's flux; each sun's own, and the range shown for it, go into its figures."""
     weighted = 0.0
-    for figure, lights, local_m, rsm in baked.estimates:
+    for figure, lights, local_m, rsm, area in baked.estimates:
         if not rsm.texel_count:
-            baked.sun_figures[figure]["estimated_error"] = 0.0
+            baked.sun_figures[figure].update(estimated_error=0.0, estimated_range=[0.0, 0.0])
             continue
         held_out = landing.landing_receivers(
             level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
             estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, level.reach_m)
         estimated = refine.estimated_error(
             lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            light_model, held_out)
-        baked.sun_figures[figure]["estimated_error"] = estimated
+            light_model, held_out, area)
+        baked.sun_figures[figure].update(
+            estimated_error=estimated,
+            estimated_range=list(estimate.shown_range(estimated, light_model)))
         weighted += estimated * float(rsm.total_flux_w.sum())
     return weighted / max(float(baked.flux_texels_w.sum()), 1e-300)
 
@@ -330,7 +333,8 @@ def _report(inputs: _Inputs, baked: _Baked, settings: BakeSettings, created: lis
         flux_lights_w=emit.baked_flux_w(inputs.scene, created).tolist(),
         seconds=baked.seconds, settings=settings.as_dict(), suns=baked.sun_figures,
         blender_version=bpy.app.version_string, kept_lights=len(inputs.protected),
-        decisions=baked.decisions, estimated_error=estimated_error)
+        decisions=baked.decisions, estimated_error=estimated_error,
+        estimated_range=list(estimate.shown_range(estimated_error, settings.light_model)))
     if settings.mode == "adaptive":
         report.decisions.append(refine.budget_decision(report).as_dict())
     return report

@@ -268,13 +268,49 @@ def samples(members: np.ndarray, starts: np.ndarray, flux_w: np.ndarray):
             cluster_flux)
 
 
+RECTANGLE_POINTS = 4
+"""An area light whose rectangle is known is RECTANGLE_POINTS x RECTANGLE_POINTS Lambertian
+points, one per cell of its rectangle. One point softened by the radius of a disk of its area
+put its light too close to its centre: at the receivers the estimate's area lights gave 0.63-0.89
+of the reference's energy where renders showed 0.85-1.13 (docs/adaptive.md, "The self-estimate")."""
+
+
+def rectangle_irradiance(centre_m: np.ndarray, direction: np.ndarray, edges: np.ndarray,
+                         sides_m: np.ndarray, flux_w: np.ndarray, rx_m, rx_n,
+                         texel_size_m: float) -> np.ndarray:
+    """(k, m) W/m² of k rectangular Lambertian emitters at the receivers: centre_m (k, 3) m
+    where each is emitted, direction (k, 3) its unit axis, edges (k, 3) unit along its first
+    side, sides_m (k, 2) m, flux_w (k,) W. Each cell of the RECTANGLE_POINTS² is a point at
+    its centre with its share of the flux, softened by the radius of a disk of its area."""
+    cells = RECTANGLE_POINTS ** 2
+    k = len(centre_m)
+    step = (np.arange(RECTANGLE_POINTS) + 0.5) / RECTANGLE_POINTS - 0.5
+    along, across = (grid.ravel() for grid in np.meshgrid(step, step, indexing="ij"))
+    points_m = (centre_m[:, None, :]
+                + edges[:, None, :] * (sides_m[:, 0, None, None] * along[None, :, None])
+                + np.cross(direction, edges)[:, None, :]
+                * (sides_m[:, 1, None, None] * across[None, :, None])).reshape(-1, 3)
+    cell_m2 = np.repeat(sides_m[:, 0] * sides_m[:, 1] / cells, cells)
+    return irradiance(points_m, np.repeat(direction, cells, axis=0),
+                      np.repeat(flux_w / cells, cells), cell_m2 / np.pi,
+                      np.ones(len(points_m), dtype=bool), rx_m, rx_n, texel_size_m,
+                      group=np.repeat(np.arange(k), cells))
+
+
 def light_irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
                      model: str, area_m2: np.ndarray, texel_size_m: float, rx_m,
-                     rx_n) -> np.ndarray:
+                     rx_n, rectangles=None) -> np.ndarray:
     """(k, m) W/m² of each cluster's light of `model` at the receivers: light_m, direction
-    (k, 3) on its surface, before the model's offset; flux_w (k,) W; area_m2 (k,)."""
+    (k, 3) on its surface, before the model's offset; flux_w (k,) W; area_m2 (k,).
+    rectangles : for AREA, the lights' (clearance (k,) m, edges (k, 3), sides (k, 2) m) as
+    emitted (solve.AreaShape), or None: then each is a point softened by its area."""
     offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
     is_area = model == "AREA"
+    if is_area and rectangles is not None:
+        clearance_m, edges, sides_m = rectangles
+        return rectangle_irradiance(light_m + direction * (offset_m + clearance_m)[:, None],
+                                    direction, edges, sides_m, flux_w, rx_m, rx_n,
+                                    texel_size_m)
     # A spot's size is its radius; an area light's near field is softened by the radius of
     # a disk of its area.
     radius_m = light_models.equal_area_radius_m(area_m2) if is_area else size_m
@@ -296,11 +332,11 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
                         direction: np.ndarray, positions_m, normals, flux_w, key, rx_m, rx_n,
                         model: str, area_m2: np.ndarray, texel_size_m: float,
                         reference: str = LAMBERTIAN,
-                        visibility: np.ndarray | None = None) -> np.ndarray:
+                        visibility: np.ndarray | None = None, rectangles=None) -> np.ndarray:
     """Difference vectors (k, m) W/m²: cluster light minus its texels (each one light of
     model `reference`; the samples that stand for them, scaled to the cluster's flux) at
     the receivers. visibility : (k,) share of each cluster's light that gets out
-    (cluster_visibility), None for all of it.
+    (cluster_visibility), None for all of it. rectangles : as in light_irradiance.
 
     members : texel indices grouped by cluster, each group in ascending key order;
     starts : (k,) where each group begins. light_m, direction : (k, 3) the emitted light's
@@ -310,7 +346,7 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
     s_members, s_group, scale, cluster_flux = samples(members, starts, flux_w)
     light_flux = cluster_flux if visibility is None else cluster_flux * visibility
     return (light_irradiance(light_m, direction, light_flux, model, area_m2, texel_size_m,
-                             rx_m, rx_n)
+                             rx_m, rx_n, rectangles)
             - scale[:, None] * texel_sums(s_members, s_group, positions_m, normals, flux_w,
                                           rx_m, rx_n, texel_size_m, reference))
 
@@ -343,3 +379,28 @@ def relative_error(total_difference: np.ndarray, reference: np.ndarray) -> float
     """sum |difference| / sum reference over the receivers (0 when nothing is lit there)."""
     denominator = float(reference.sum())
     return float(np.abs(total_difference).sum() / denominator) if denominator > 0 else 0.0
+
+
+SHOWN_RANGE = {"SPOT": (0.25, 1.25), "AREA": (0.25, 2.0)}
+"""What a bake shows of its estimate e: the range from low x e to high x e + RANGE_POINTS, by
+light model. Against renders (benchmarks/estimate_truth.py, docs/adaptive.md "The
+self-estimate": five levels, RSM 48-128, the hall apart) the measured error of spot bakes lay
+between 0.29 and 1.23 times the estimate (it overstates the window-lit room most), of
+area-light bakes between 0.27 and 2.13 (the lowest where the error was the truth's own
+noise); a lone figure was off by up to 3.7 times there, and by 8 in the hall, whose camera
+sees the small share of the bounce light that comes in through its windows."""
+RANGE_POINTS = 0.03
+"""Added to the range's top: below 6 % the truth's and the lights' render noise is a few
+points of error on its own."""
+
+
+def shown_range(estimated: float, model: str) -> tuple[float, float]:
+    """(low, high) fractions: the range a bake of light model `model` shows for its
+    estimated error `estimated` (SHOWN_RANGE)."""
+    low, high = SHOWN_RANGE[light_models.check(model)]
+    return estimated * low, estimated * high + RANGE_POINTS
+
+
+def range_text(low: float, high: float) -> str:
+    """'4–16%': a shown range in whole percent."""
+    return f"{100.0 * low:.0f}–{100.0 * high:.0f}%"

@@ -166,14 +166,15 @@ class _Texels:
                 / np.where(total > 0.0, total, 1.0))
 
     def cluster_differences(self, members, starts, light_m, direction, area_m2,
-                            model: str) -> np.ndarray:
+                            model: str, rectangles=None) -> np.ndarray:
         """estimate.cluster_differences of lights on their surface at light_m (k, 3), each
-        dimmed by the share of its texels' landing receivers that it cannot see."""
+        dimmed by the share of its texels' landing receivers that it cannot see; rectangles
+        as in estimate.light_irradiance."""
         return estimate.cluster_differences(
             members, starts, light_m, direction, self.positions_m, self.normals,
             self.scalar_flux_w, self.key, self.rx_m, self.rx_n, model, area_m2,
             self.texel_size_m, self.reference_model,
-            self.visibility(members, starts, light_m, direction, area_m2, model))
+            self.visibility(members, starts, light_m, direction, area_m2, model), rectangles)
 
     def visibility(self, members, starts, light_m, direction, area_m2, model: str):
         """(k,) share of each group's landing receivers its light (on its surface at light_m
@@ -492,14 +493,17 @@ class _Anchoring(_Texels):
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
-                    texel_size_m: float, model: str = "SPOT", landing=None) -> float:
+                    texel_size_m: float, model: str = "SPOT", landing=None,
+                    area=None) -> float:
     """Estimated error (fraction) of emitted lights against one Lambertian light per texel,
     at the held-out receivers (not those that steered the adaptive splits): landing receivers of
     seed estimate.HELD_OUT_SEED if given, else texels.
 
     lights : the bake's lights over these texels (labels index them), positions where the
     light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
-    subset of them is compared with its share of the reference.
+    subset of them is compared with its share of the reference. area : the area lights'
+    rectangles as emitted (solve.AreaShape, one per light) or None: then each area light is
+    one softened point.
     """
     if lights.count == 0:
         return 0.0
@@ -514,8 +518,12 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         ids = found[pick]
         share = float(lights.flux_w[ids].sum() / max(lights.flux_w.sum(), 1e-300))
     members, starts, found = texels.groups(labels, ids)
+    rectangles = None
+    if model == "AREA" and area is not None and len(area.sides_m) == lights.count:
+        rectangles = (area.clearance_m[found], area.edges[found], area.sides_m[found])
     diffs = texels.cluster_differences(members, starts, lights.positions_m[found],
-                                       lights.directions[found], lights.area_m2[found], model)
+                                       lights.directions[found], lights.area_m2[found], model,
+                                       rectangles)
     return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)
 
 

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from . import bounce, clustering, light_models
+from . import bounce, clustering, estimate, light_models
 from .decisions import Decision
 from .errors import BakeInputError
 from .matching import MatchLimits
@@ -122,6 +122,9 @@ class BakeReport:
     estimated_error: float = 0.0
     """Estimated relative L1 against one Lambertian light per texel where the bounce light
     lands (refine.estimated_error, no rendering, no shadows), flux-weighted over the suns."""
+    estimated_range: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """[low, high]: the error the bake shows, estimate.shown_range of estimated_error: what
+    renders measured against that estimate."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -132,8 +135,9 @@ class BakeReport:
     def summary(self) -> str:
         kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
         return (f"Baked {self.lights} lights from {self.texels} texels "
-                f"in {self.seconds['total']:.2f} s{kept}; estimated error against one light "
-                f"per texel {100.0 * self.estimated_error:.1f}%")
+                f"in {self.seconds['total']:.2f} s{kept}; estimated error "
+                f"{estimate.range_text(*self.estimated_range)} (against one light per texel "
+                f"{100.0 * self.estimated_error:.1f}%)")
 
     def decision_lines(self) -> list[str]:
         return [Decision(**decision).line() for decision in self.decisions]
