@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -14,7 +15,6 @@ import builders
 from indirect_spotlights import cli
 from indirect_spotlights.bake.blender import emit
 from indirect_spotlights.bake.blender.pipeline import bake
-from indirect_spotlights.bake.core.settings import BakeSettings
 
 
 def _level_file(tmp_path, animate: bool = False) -> str:
@@ -49,7 +49,8 @@ def test_a_sweep_of_angles_reports_each_step_and_saves_the_last(addon, tmp_path,
     start = _sun_direction()
     # The first step is the sun as the file has it: a plain bake of it (to float32, in
     # which Blender holds the sun's rotation that the step sets again).
-    plain = bake(bpy.context, BakeSettings(resolution=32))
+    stored = bpy.context.scene.indirect_spotlights.to_bake_settings()
+    plain = bake(bpy.context, dataclasses.replace(stored, resolution=32))
     report = _sweep(tmp_path, level, "0", "30", "3")
     rows = report["sweep"]
     assert [row["step"] for row in rows] == [1, 2, 3]
