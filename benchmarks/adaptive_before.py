@@ -370,8 +370,12 @@ def _split_round(texels: _Texels, labels: np.ndarray, ranked: np.ndarray, k: int
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
-                    texel_size_m: float, model: str = "SPOT", landing=None) -> float:
-    """Estimated error (fraction) of emitted lights against one Lambertian light per texel,
+                    texel_size_m: float, model: str = "SPOT", landing=None,
+                    area=None) -> float:
+    """(area: the bake's rectangles, which the estimate has taken since e8b796c; this copy
+    from before it takes each area light as one point, so its figure for area bakes differs.)
+
+    Estimated error (fraction) of emitted lights against one Lambertian light per texel,
     at the held-out receivers (not those that steered the adaptive splits): landing receivers of
     seed estimate.HELD_OUT_SEED if given, else texels.
 
