@@ -18,10 +18,15 @@ PRESETS = {
 # Seconds: the whole bake, then capture to lights (the self-estimate follows the lights).
 # Error: `evaluate` on the Cornell box (docs/performance.md: 96 px, 128 samples, no EEVEE),
 # 4x4-block relative L1 against Cycles' one-bounce ground truth (its noise: 3.3%).
+# They were measured in the Clustered mode, and say so: the adaptive default's figures at
+# the presets' resolutions are not measured yet (docs/levels.md has RSM 128 and 256).
 TYPICAL = {
-    "DRAFT": "Cornell box 0.5 s (lights in 0.05 s), error 35%; 12 m level ~70 lights",
-    "MEDIUM": "Cornell box 0.8 s (lights in 0.19 s), error 27%; 12 m level ~160 lights",
-    "HIGH": "Cornell box 1.4 s (lights in 0.78 s), error 12%; 12 m level ~500 lights",
+    "DRAFT": "Clustered: Cornell box 0.5 s (lights in 0.05 s), error 35%; 12 m level ~70 "
+             "lights",
+    "MEDIUM": "Clustered: Cornell box 0.8 s (lights in 0.19 s), error 27%; 12 m level ~160 "
+              "lights",
+    "HIGH": "Clustered: Cornell box 1.4 s (lights in 0.78 s), error 12%; 12 m level ~500 "
+            "lights",
 }
 
 # Tooltips: what each preset does for the picture, then its measured figures.
