@@ -12,7 +12,7 @@ import os
 import bpy
 from mathutils import Vector
 
-from ..bake.blender.capture import make_black
+from ..bake.blender.render_scene import make_black
 
 OBJ_PATH = os.path.join(os.path.dirname(__file__), "cornell_box", "CornellBox-Original.obj")
 

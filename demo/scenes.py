@@ -13,7 +13,7 @@ import math
 import bpy
 from mathutils import Vector
 
-from ..bake.blender.capture import make_black
+from ..bake.blender.render_scene import make_black
 
 
 def diffuse_material(name: str, rgb) -> bpy.types.Material:

@@ -18,7 +18,7 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntProperty, PointerProperty, StringProperty)
 
 from ..bake.core import bounce
-from ..bake.blender import emit, live
+from ..bake.blender import emit, live, render_scene
 from ..bake.core.matching import MatchLimits
 from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
@@ -587,9 +587,12 @@ def _on_depsgraph_update(scene, depsgraph) -> None:
 def _on_load_or_undo(*_args) -> None:
     """After a file load, an undo or a redo the per-light state is gone or stale: count
     every scene that has generated lights again (the stored counts of an undo step may
-    predate its last edit), and put each scene's Live flag right (live.sync_flags)."""
+    predate its last edit), put each scene's Live flag right (live.sync_flags), and remove
+    any temporary render scene of Live's that the step or an autosave brought back
+    (render_scene.remove_leftovers)."""
     global _sun_seen
     _sun_seen = False
+    render_scene.remove_leftovers()
     live.sync_flags()
     _counted.clear()
     _pending.clear()

@@ -60,7 +60,7 @@ def test_cornell_box_with_two_bounces_emits_bounce_2_lights_carrying_the_reflect
     # cameras saw received less than the share that hits geometry (what they missed).
     flux_1 = emit.baked_flux_w(scene, lights[1]).sum()
     assert figures["emitted_w"] == pytest.approx(flux_1, rel=1e-5)
-    # 5.3 measured 1.47 while the worlds made "black" were grey there (capture.make_black).
+    # 5.3 measured 1.47 while the worlds made "black" were grey there (render_scene.make_black).
     assert 0.5 < figures["camera_coverage"] < 1.1
     assert figures["received_w"] < flux_1
     # The report's flux check covers both bounces.

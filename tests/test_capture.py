@@ -10,9 +10,10 @@ import tempfile
 import bpy
 import numpy as np
 import pytest
+from mathutils import Quaternion
 
 import builders
-from indirect_spotlights.bake.blender import capture, exr
+from indirect_spotlights.bake.blender import capture, exr, render_scene
 from indirect_spotlights.bake.core.errors import BakeError
 
 ALBEDO = np.array([0.5, 0.25, 0.1])
@@ -104,6 +105,70 @@ def test_failed_capture_leaves_scene_and_disk_as_they_were(empty_scene, monkeypa
     monkeypatch.setattr(exr, "read_channels", broken)
     with pytest.raises(BakeError, match="simulated"):
         _capture(empty_scene)
+    assert _state(empty_scene) == before
+
+
+def _rsm_arrays(rsm):
+    return (rsm.positions_m, rsm.normals, rsm.flux_w, rsm.pixel_index)
+
+
+def _tilt(sun) -> None:
+    sun.rotation_quaternion = Quaternion((1.0, 0.0, 0.0), 0.2) @ sun.rotation_quaternion
+
+
+def test_a_held_render_scene_captures_what_a_fresh_one_does(empty_scene):
+    """Live renders every draft in one held scene with Cycles' persistent data: after the
+    sun turns and after a material changes, its RSM is the fresh scene's to the bit."""
+    builders.small_level(empty_scene)
+    view_layer = bpy.context.view_layer
+    before = _state(empty_scene)
+    held = render_scene.HeldRenderScene()
+    sun = bpy.data.objects["Sun"]
+    material = next(m for m in bpy.data.materials if m.users and m.node_tree)
+    colour = next(node for node in material.node_tree.nodes
+                  if node.type == "BSDF_DIFFUSE").inputs["Color"]
+    made, fluxes_w = [], set()
+    try:
+        for change in (lambda: None, lambda: _tilt(sun),
+                       lambda: setattr(colour, "default_value", (0.1, 0.7, 0.2, 1.0))):
+            change()
+            view_layer.update()
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+            found = capture.find_suns(view_layer, depsgraph)[0]
+            corners = capture.lit_geometry_corners(view_layer, depsgraph)
+            fresh = capture.capture(empty_scene, view_layer, corners, found, 32)
+            kept = capture.capture(empty_scene, view_layer, corners, found, 32, held=held)
+            made.append(next(s.session_uid for s in bpy.data.scenes
+                             if s.get(render_scene.TAG)))
+            for a, b in zip(_rsm_arrays(fresh), _rsm_arrays(kept)):
+                np.testing.assert_array_equal(a, b)
+            fluxes_w.add(float(fresh.flux_w.sum()))
+        assert len(set(made)) == 1  # one scene, held from render to render
+        assert len(fluxes_w) == 3  # each change changed the capture
+    finally:
+        held.close()
+    after = _state(empty_scene)
+    assert after == before
+
+
+def test_render_scenes_an_undo_step_or_autosave_brought_back_are_removed(empty_scene):
+    """A held scene is part of the file between renders: an undo step or an autosave taken
+    then holds one. The add-on's load and undo handler removes it with its helpers."""
+    builders.small_level(empty_scene)
+    view_layer = bpy.context.view_layer
+    before = _state(empty_scene)
+    held = render_scene.HeldRenderScene()
+    with held.scene_for(empty_scene, view_layer, np.zeros(3)):
+        pass
+    assert _state(empty_scene) != before  # held: the scene and its helpers are there
+    held.forget()  # as after an undo: its references are not touched again
+    for handler in bpy.app.handlers.undo_post:
+        handler(empty_scene)
+    assert _state(empty_scene) == before
+    assert not any(block.get(render_scene.TAG) for blocks in (
+        bpy.data.scenes, bpy.data.objects, bpy.data.collections, bpy.data.worlds)
+        for block in blocks)
+    held.close()  # nothing left to remove: no error
     assert _state(empty_scene) == before
 
 

@@ -12,7 +12,7 @@ import bpy
 import pytest
 
 from indirect_spotlights import cli
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import emit, render_scene
 from indirect_spotlights.demo import cornell_box
 from indirect_spotlights.ui.panel import evaluation_lines
 
@@ -87,7 +87,7 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
     assert 0.8 < texel["cycles"]["error"]["energy_ratio"] < 1.3
     # EEVEE's Diffuse Light pass of the same lights agrees with Cycles' in total. (Blender 5.3
     # had measured EEVEE 1.39 against Cycles 0.89 here while its "black" worlds were grey:
-    # capture.make_black.)
+    # render_scene.make_black.)
     assert baked["eevee"]["error"]["energy_ratio"] == pytest.approx(
         baked["cycles"]["error"]["energy_ratio"], rel=0.15)
     # Away from the image's edge (where Cycles' pixel filter sees beyond the frame and
@@ -150,7 +150,6 @@ def test_the_users_sky_lights_neither_the_evaluation_nor_the_bounce_renders(addo
     # The ground truth is the sun's bounce alone: a sky of the user's must not add to it,
     # in any version (from 5.0 a new world lights the scene even with use_nodes off), and
     # the further-bounce cameras see only the bounce lights. The user's world stays theirs.
-    from indirect_spotlights.bake.blender import capture
     from indirect_spotlights.bake.evaluation.evaluate import EvaluateSettings, evaluate
     from indirect_spotlights.bake.core.settings import BakeSettings
 
@@ -166,8 +165,8 @@ def test_the_users_sky_lights_neither_the_evaluation_nor_the_bounce_renders(addo
     assert float(lit.truth.image.sum()) == pytest.approx(float(dark.truth.image.sum()), rel=1e-6)
     assert float(lit.baked.cycles.image.sum()) == pytest.approx(
         float(dark.baked.cycles.image.sum()), rel=1e-6)
-    with capture.temporary_render_scene(scene, bpy.context.view_layer, (0.0, 0.0, 0.0),
-                                        "test") as temp:
+    with render_scene.temporary_render_scene(scene, bpy.context.view_layer, (0.0, 0.0, 0.0),
+                                             "test") as temp:
         assert temp.world != sky and tuple(temp.world.color) == (0.0, 0.0, 0.0)
         for node in temp.world.node_tree.nodes if temp.world.node_tree else ():
             if node.type == "BACKGROUND":

@@ -12,7 +12,7 @@ import pytest
 from mathutils import Quaternion
 
 import builders
-from indirect_spotlights.bake.blender import emit, live
+from indirect_spotlights.bake.blender import emit, live, render_scene
 from indirect_spotlights.bake.blender.pipeline import bake
 
 FINAL_RESOLUTION = 40
@@ -238,6 +238,37 @@ def test_live_off_during_a_final_bake_leaves_no_temporary_scene(level, monkeypat
     bpy.ops.indirect_spotlights.live()
     assert _data() == data and _handlers() == handlers
     assert not bpy.app.timers.is_registered(live.tick)
+
+
+def _temporary_scenes() -> list[str]:
+    return [scene.name for scene in bpy.data.scenes if scene.get(render_scene.TAG)]
+
+
+def test_drafts_render_in_one_held_scene_that_no_saved_file_holds(level, monkeypatch,
+                                                                  tmp_path):
+    """The drafts of one turn of the sun render in one temporary scene (Cycles' persistent
+    data: render_scene.HeldRenderScene). A save while it is held writes a file without it,
+    and once the final bake is out none is left."""
+    data = _data()
+    live.start(bpy.context)
+    sun = bpy.data.objects["Sun"]
+    _tick()
+    held = _temporary_scenes()
+    uid = bpy.data.scenes[held[0]].session_uid
+    _turn(sun, 3.0)
+    _tick()
+    assert _temporary_scenes() == held and bpy.data.scenes[held[0]].session_uid == uid
+    path = str(tmp_path / "saved_while_live.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+    with bpy.data.libraries.load(path) as (saved, _):
+        names = [name for kind in ("scenes", "objects", "collections", "worlds", "cameras")
+                 for name in getattr(saved, kind)]
+    assert names and not [name for name in names if name.startswith("IndirectSpotlights")]
+    _turn(sun, 3.0)
+    _tick()  # a draft after the save: held again
+    assert len(_temporary_scenes()) == 1
+    _settle(monkeypatch)
+    assert _temporary_scenes() == [] and _data() == data
 
 
 def test_undo_brings_a_bake_and_a_file_load_stops_live(level):

@@ -3,7 +3,7 @@
 For bounce n (n >= 2): ray casts measure how much of each bounce n-1 light's flux lands on
 geometry; the lights whose light lands are grouped by position and facing
 (bounce.light_groups). For each group a temporary scene holds the level's geometry and only
-that group's lights (the sun and every other lamp left out, capture.temporary_render_scene),
+that group's lights (the sun and every other lamp left out, render_scene.temporary_render_scene),
 and a Cycles equirectangular camera at one of the group's lights renders Position, Normal,
 DiffCol and DiffDir. Every surface pixel becomes a texel of bounce n
 (bounce.reflected_texels). A group whose camera saw much less arrive than its lights land is
@@ -34,7 +34,7 @@ from ..core.matching import MatchLimits
 from ..core.rays import facing_rays, ray_offset_m
 from ..core.shadows import shadow_flags
 from ..core.units import spot_power_and_color
-from . import capture, exr
+from . import capture, exr, render_scene
 from .surfaces import RenderedSurfaces
 
 GROUPS = 8
@@ -192,7 +192,7 @@ def render_group_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
     """
     width, height = size
     power_w, color = spot_power_and_color(lights.flux_w)
-    with capture.temporary_render_scene(scene, view_layer, origin_m, "bounce") as temp:
+    with render_scene.temporary_render_scene(scene, view_layer, origin_m, "bounce") as temp:
         camera_data = bpy.data.cameras.new("IndirectSpotlights bounce camera")
         camera = bpy.data.objects.new("IndirectSpotlights bounce camera", camera_data)
         temp.collection.objects.link(camera)
@@ -222,7 +222,7 @@ def render_group_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
             temp.collection.objects.link(ob)
         path = os.path.join(directory, "bounce.exr")
         _configure(temp, view_layer.name, size, path)
-        capture.render_still(temp, view_layer.name, path, "Cycles render of a bounce's view")
+        render_scene.render_still(temp, view_layer.name, path, "Cycles render of a bounce's view")
     try:
         channels = exr.read_channels(path)
         layer = view_layer.name

@@ -10,10 +10,8 @@ its helpers and the EXR file are removed whether the render succeeds or fails.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
-import sys
 import tempfile
 from dataclasses import dataclass, replace
 
@@ -28,14 +26,12 @@ from ..core.settings import ENGINES
 from ..core.sun_camera import SunCamera, fit_sun_camera, render_origin
 from ..core.units import sun_texel_flux
 from . import exr
+from .render_scene import (MAX_INSTANCE_DEPTH, HeldRenderScene, renderable_objects,
+                           render_still, temporary_render_scene)
 from .versions import eevee_engine_id, use_multilayer_exr
 
 # Object types whose evaluated geometry renders as surfaces.
 SURFACE_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD"}
-
-
-# Object types that light nothing and block nothing in the sun's view.
-_NOT_GEOMETRY = {"LIGHT", "CAMERA", "SPEAKER", "LIGHT_PROBE"}
 
 
 @dataclass(frozen=True)
@@ -82,24 +78,6 @@ class Sun:
             raise BakeInputError(f"sun '{self.called}' is below the horizon (elevation "
                             f"{elevation:.1f}°): its light travels upward; rotate it to point "
                             "down or hide it for render")
-
-
-def renderable_objects(view_layer: bpy.types.ViewLayer) -> list[bpy.types.Object]:
-    """Objects that render in this view layer: not hidden for render, in a collection that is
-    neither excluded nor hidden for render (objects reached by several paths come once)."""
-    found: dict[str, bpy.types.Object] = {}
-
-    def walk(layer_collection):
-        if layer_collection.exclude or layer_collection.collection.hide_render:
-            return
-        for ob in layer_collection.collection.objects:
-            if not ob.hide_render:
-                found.setdefault(ob.name_full, ob)
-        for child in layer_collection.children:
-            walk(child)
-
-    walk(view_layer.layer_collection)
-    return list(found.values())
 
 
 def _light_strength(light: bpy.types.Light) -> float:
@@ -212,10 +190,6 @@ def _sun_rotation(name: str, matrix_world) -> np.ndarray:
             x = np.cross([1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0], z)
     x /= np.linalg.norm(x)
     return np.column_stack([x, np.cross(z, x), z])
-
-
-MAX_INSTANCE_DEPTH = 16
-"""Collection instances inside collection instances are followed this deep at most."""
 
 
 def rendered_instances(view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph):
@@ -346,223 +320,70 @@ def lit_geometry_corners(view_layer: bpy.types.ViewLayer,
     return np.concatenate(corners)
 
 
+def _set(struct, **values) -> None:
+    """Set the struct's properties to these values, each only where it differs (a float
+    past Blender's single-precision rounding): a held render scene then keeps the settings
+    it rendered with untouched, and Cycles' persistent data with them."""
+    for name, value in values.items():
+        now = getattr(struct, name)
+        if isinstance(value, float) and not isinstance(now, str):
+            same = abs(now - value) <= 1e-6 * max(1.0, abs(value))
+        else:
+            same = now == value
+        if not same:
+            setattr(struct, name, value)
+
+
 def plain_exr_output(render: bpy.types.RenderSettings, size: tuple[int, int],
                      filepath: str) -> None:
     """Render settings of a temporary scene for a raw 32-bit multilayer EXR of every pass at
     exactly `size` pixels: no border, motion blur, stereo, compositor or sequencer."""
-    render.resolution_x, render.resolution_y = size
-    render.resolution_percentage = 100
-    render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    render.use_border = False
-    render.use_motion_blur = False
-    render.use_multiview = False
-    render.use_compositing = False
-    render.use_sequencer = False
-    render.film_transparent = True
-    render.filepath = filepath
-    use_multilayer_exr(render.image_settings)
-    render.image_settings.color_depth = "32"
+    _set(render, resolution_x=size[0], resolution_y=size[1], resolution_percentage=100,
+         pixel_aspect_x=1.0, pixel_aspect_y=1.0, use_border=False, use_motion_blur=False,
+         use_multiview=False, use_compositing=False, use_sequencer=False,
+         film_transparent=True, filepath=filepath)
+    if render.image_settings.file_format != "OPEN_EXR_MULTILAYER":
+        use_multilayer_exr(render.image_settings)
+    _set(render.image_settings, color_depth="32")
 
 
 def _configure_render(scene: bpy.types.Scene, view_layer_name: str, camera: SunCamera,
                       engine: str, filepath: str) -> None:
     render = scene.render
-    render.engine = "CYCLES" if engine == "CYCLES" else eevee_engine_id(bpy.app.version)
+    _set(render, engine="CYCLES" if engine == "CYCLES" else eevee_engine_id(bpy.app.version))
     plain_exr_output(render, (camera.width, camera.height), filepath)
-    render.filter_size = 0.01  # one sample at each texel's centre
-    render.image_settings.exr_codec = "ZIP"
+    # One sample at each texel's centre. The file lives for one read: writing it uncompressed
+    # is quicker (the 12 m level's view at 64 texels: 14.6 ms a render and read against
+    # 20.2 ms with ZIP), up to a size where the temporary file would grow large (1024²
+    # texels: 59 MB).
+    _set(render, filter_size=0.01)
+    _set(render.image_settings,
+         exr_codec="NONE" if camera.width * camera.height <= 1024 * 1024 else "ZIP")
     if engine == "CYCLES":
-        cycles = scene.cycles
-        cycles.samples = 1
-        cycles.use_adaptive_sampling = False
-        cycles.use_denoising = False
-        cycles.max_bounces = 0
-        cycles.filter_width = 0.01
-        cycles.seed = 0
+        _set(scene.cycles, samples=1, use_adaptive_sampling=False, use_denoising=False,
+             max_bounces=0, filter_width=0.01, seed=0)
     else:
-        scene.eevee.taa_render_samples = 1
-    layer = scene.view_layers[view_layer_name]
-    layer.use_pass_position = True
-    layer.use_pass_normal = True
-    layer.use_pass_diffuse_color = True
-    layer.use_pass_z = True
-
-
-@contextlib.contextmanager
-def _render_log_silenced():
-    """Headless, Blender prints a status line per render step on stdout; a batch bake's
-    output should be its own. Redirects file descriptor 1 while the render runs."""
-    if not bpy.app.background:
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), 1)
-            yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
-@contextlib.contextmanager
-def _seen_by_the_sun(objects: list[bpy.types.Object]):
-    """While the RSM renders, the camera must see what the sun lights: every object that casts
-    shadows, including those hidden from the render camera or set to holdout (they still block
-    and reflect sunlight in the user's render), and nothing that casts no shadow (sunlight
-    passes it). The objects are the user's, so each change is undone afterwards."""
-    changed = []
-    try:
-        for ob in objects:
-            wanted = {"visible_camera": bool(ob.visible_shadow), "is_holdout": False}
-            for name, value in wanted.items():
-                if getattr(ob, name) != value:
-                    try:
-                        setattr(ob, name, value)
-                    except (AttributeError, TypeError, RuntimeError):
-                        continue  # not editable (Python may edit linked data): as it is
-                    changed.append((ob, name, not value))
-        yield
-    finally:
-        for ob, name, value in reversed(changed):
-            setattr(ob, name, value)
-
-
-def instanced_lamps(objects) -> list[bpy.types.Object]:
-    """The lamps that the collection instances among `objects` bring in, nested instances
-    included (at most MAX_INSTANCE_DEPTH deep)."""
-    found, seen = {}, set()
-
-    def walk(collection, depth):
-        if collection is None or depth >= MAX_INSTANCE_DEPTH or collection.name_full in seen:
-            return
-        seen.add(collection.name_full)
-        for ob in collection.all_objects:
-            if ob.type == "LIGHT":
-                found.setdefault(ob.name_full, ob)
-            if ob.instance_type == "COLLECTION":
-                walk(ob.instance_collection, depth + 1)
-
-    for ob in objects:
-        if ob.instance_type == "COLLECTION":
-            walk(ob.instance_collection, 0)
-    return list(found.values())
-
-
-@contextlib.contextmanager
-def lamps_hidden(lamps: list[bpy.types.Object]):
-    """These lamps hidden for render within the block; each change undone afterwards."""
-    changed = []
-    try:
-        for ob in lamps:
-            if not ob.hide_render:
-                try:
-                    ob.hide_render = True
-                except (AttributeError, TypeError, RuntimeError):
-                    continue  # not editable: it stays as it is
-                changed.append(ob)
-        yield
-    finally:
-        for ob in reversed(changed):
-            ob.hide_render = False
-
-
-def make_black(world: bpy.types.World) -> bpy.types.World:
-    """Make `world` emit nothing in every supported Blender. From 5.0 a new world always has
-    a node tree whose Background (0.05 grey) lights the scene, and use_nodes = False no
-    longer turns it off: renders made "without sky" then carried sky light (Blender 5.3,
-    Cornell box: further-bounce cameras 1.47x the light their lights landed, EEVEE 1.4x)."""
-    world.color = (0.0, 0.0, 0.0)
-    if bpy.app.version < (5, 0, 0):
-        world.use_nodes = False
-    if world.node_tree is not None:
-        for node in world.node_tree.nodes:
-            if node.type == "BACKGROUND":
-                node.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-                node.inputs["Strength"].default_value = 0.0
-    return world
-
-
-@contextlib.contextmanager
-def black_world(scene: bpy.types.Scene, name: str):
-    """Give `scene` (a temporary copy) a world of its own that emits nothing, and no view
-    layer world override; the world is removed on leaving."""
-    world = make_black(bpy.data.worlds.new(f"IndirectSpotlights {name} world"))
-    try:
-        scene.world = world
-        for layer in scene.view_layers:
-            if hasattr(layer, "world_override"):  # Blender 4.5+
-                layer.world_override = None
-        yield world
-    finally:
-        bpy.data.worlds.remove(world)
-
-
-@contextlib.contextmanager
-def temporary_render_scene(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer,
-                           origin_m: np.ndarray, name: str):
-    """A temporary copy of `scene` that renders only the geometry of `view_layer`, through
-    one collection instance moved by -origin_m (exact in float32: render_origin), with every
-    lamp left out and a black world (the sky's light is not the sun's bounce). Yields the
-    scene; callers link their camera and lights into its top
-    collection, at positions relative to origin_m. The copy, its helpers and whatever the
-    caller linked into it are removed on leaving, however that happens; the user's scene is
-    only read."""
-    geometry = [ob for ob in renderable_objects(view_layer) if ob.type not in _NOT_GEOMETRY]
-    temp_scene = scene.copy()
-    content = bpy.data.collections.new(f"IndirectSpotlights {name} content")
-    instancer = bpy.data.objects.new(f"IndirectSpotlights {name} content", None)
-    try:
-        temp_scene.name = f"IndirectSpotlights {name}"
-        # The copy's own top collection: emptied, it holds only the instance and the camera.
-        for child in list(temp_scene.collection.children):
-            temp_scene.collection.children.unlink(child)
-        for ob in list(temp_scene.collection.objects):
-            temp_scene.collection.objects.unlink(ob)
-        for ob in geometry:
-            content.objects.link(ob)
-        instancer.instance_type = "COLLECTION"
-        instancer.instance_collection = content
-        instancer.location = (-np.asarray(origin_m, dtype=np.float64)).tolist()
-        temp_scene.collection.objects.link(instancer)
-        # Lamps come in through collection instances too (a kit with its sun): the renders
-        # here see only the lights the caller links in.
-        with (_seen_by_the_sun(geometry), lamps_hidden(instanced_lamps(geometry)),
-              black_world(temp_scene, name)):
-            yield temp_scene
-    finally:
-        added = [ob for ob in temp_scene.collection.objects if ob != instancer]
-        added_data = [ob.data for ob in added if ob.data is not None]
-        bpy.data.scenes.remove(temp_scene)
-        bpy.data.batch_remove(ids=added + added_data + [instancer, content])
-
-
-def render_still(temp_scene: bpy.types.Scene, view_layer_name: str, path: str,
-                 what: str) -> str:
-    """Render the temporary scene's camera into `path` (set up by the caller), without
-    Blender's status lines; raises BakeError if the render did not finish."""
-    with _render_log_silenced():
-        result = bpy.ops.render.render(write_still=True, scene=temp_scene.name,
-                                       layer=view_layer_name)
-    if "FINISHED" not in result or not os.path.exists(path):
-        raise BakeError(f"the {what} did not finish")
-    return path
+        _set(scene.eevee, taa_render_samples=1)
+    _set(scene.view_layers[view_layer_name], use_pass_position=True, use_pass_normal=True,
+         use_pass_diffuse_color=True, use_pass_z=True)
 
 
 def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, camera: SunCamera,
-                    engine: str, directory: str, origin_m: np.ndarray | None = None) -> str:
+                    engine: str, directory: str, origin_m: np.ndarray | None = None,
+                    held: HeldRenderScene | None = None) -> str:
     """Render the passes seen from `camera` into `directory`; returns the EXR's path.
 
     camera : in world space. origin_m : (3,) the world point rendered at Blender's origin; it
     must be exact in float32 (render_origin gives one). The passes then hold positions and
-    depths relative to it. Works on a temporary scene copy; the user's scene is only read.
+    depths relative to it. Works on a temporary scene copy, made for this render or, given
+    `held`, the one it holds (render_scene.py); the user's scene is only read.
     """
     origin_m = np.zeros(3) if origin_m is None else np.asarray(origin_m, dtype=np.float64)
-    with temporary_render_scene(scene, view_layer, origin_m, "RSM") as temp_scene:
-        camera_data = bpy.data.cameras.new("IndirectSpotlights RSM camera")
-        camera_object = bpy.data.objects.new("IndirectSpotlights RSM camera", camera_data)
-        temp_scene.collection.objects.link(camera_object)
+    opened = (temporary_render_scene(scene, view_layer, origin_m, "RSM") if held is None
+              else held.scene_for(scene, view_layer, origin_m))
+    with opened as temp_scene:
+        camera_object = _camera_of(temp_scene)
+        camera_data = camera_object.data
         camera_data.type = "ORTHO"
         camera_data.ortho_scale = camera.ortho_scale_m
         camera_data.sensor_fit = "AUTO"
@@ -572,11 +393,23 @@ def render_sun_view(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, cam
         matrix[:3, :3] = camera.rotation
         matrix[:3, 3] = camera.location_m - origin_m
         camera_object.matrix_world = Matrix(matrix.tolist())
-        temp_scene.camera = camera_object
         path = os.path.join(directory, "rsm.exr")
         _configure_render(temp_scene, view_layer.name, camera, engine, path)
         return render_still(temp_scene, view_layer.name, path,
                             f"{engine.title()} render of the sun's view")
+
+
+def _camera_of(temp_scene: bpy.types.Scene) -> bpy.types.Object:
+    """The sun view's camera in a temporary scene: the one an earlier render of a held
+    scene made, else a new one, linked into its top collection (removed with it)."""
+    for ob in temp_scene.collection.objects:
+        if ob.type == "CAMERA":
+            return ob
+    camera_object = bpy.data.objects.new("IndirectSpotlights RSM camera",
+                                         bpy.data.cameras.new("IndirectSpotlights RSM camera"))
+    temp_scene.collection.objects.link(camera_object)
+    temp_scene.camera = camera_object
+    return camera_object
 
 
 def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCamera, sun: Sun,
@@ -627,12 +460,15 @@ def rsm_from_passes(channels: dict[str, np.ndarray], layer: str, camera: SunCame
 
 def capture(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, corners: np.ndarray,
             sun: Sun, resolution: int, engine: str = "CYCLES",
-            depth_corners: np.ndarray | None = None) -> ReflectiveShadowMap:
+            depth_corners: np.ndarray | None = None,
+            held: HeldRenderScene | None = None) -> ReflectiveShadowMap:
     """Render and read the RSM of one sun. Raises BakeError with a user-facing message.
 
     corners : (m, 3) world points the sun's view frames (lit_geometry_corners, or a
         framing.Framing's corners). depth_corners : (d, 3) world points the view must start
         in front of, so that they shadow what is framed (None: the corners).
+    held : the temporary scene a run of bakes renders in (render_scene.HeldRenderScene), or
+        None for one made for this render.
     """
     if engine not in ENGINES:
         raise BakeInputError(f"unknown capture engine {engine!r}; expected CYCLES or EEVEE")
@@ -645,7 +481,8 @@ def capture(scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer, corners: np
     origin = render_origin(corners)
     directory = tempfile.mkdtemp(prefix="indirect_spotlights_")
     try:
-        path = render_sun_view(scene, view_layer, camera, engine, directory, origin)
+        path = render_sun_view(scene, view_layer, camera, engine, directory, origin,
+                               held)
         try:
             channels = exr.read_channels(path)
             local_camera = replace(camera, location_m=camera.location_m - origin)

@@ -12,6 +12,8 @@ first existing light changes, so a failed bake changes nothing.
 from __future__ import annotations
 
 import math
+import operator
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import bpy
@@ -182,16 +184,22 @@ def is_edited(ob: bpy.types.Object, members: _Members | None = None) -> bool:
     return bool(edited_settings(ob, members))
 
 
-_HAS: dict[tuple, tuple[str, ...]] = {}
+_READERS: dict[tuple, tuple[tuple[str, ...], Callable]] = {}
 
 
-def _present(struct, names: tuple[str, ...]) -> tuple[str, ...]:
-    """Of `names`, those this Blender's struct (an object, a light of one type) has; looked
-    up once per kind, since re-bakes read them for thousands of lights."""
+def _read(struct, names: tuple[str, ...]) -> dict:
+    """Of `names`, the values of those this Blender's struct (an object, a light of one
+    type) has. The names present and one attrgetter for them are found once per kind:
+    re-bakes read them for thousands of lights."""
     kind = (struct.bl_rna.identifier, names)
-    if kind not in _HAS:
-        _HAS[kind] = tuple(name for name in names if name in struct.bl_rna.properties)
-    return _HAS[kind]
+    found = _READERS.get(kind)
+    if found is None:
+        present = tuple(name for name in names if name in struct.bl_rna.properties)
+        found = _READERS[kind] = (present, operator.attrgetter(*present) if present
+                                  else lambda _struct: ())
+    present, getter = found
+    values = getter(struct)
+    return dict(zip(present, values if len(present) != 1 else (values,)))
 
 
 def _settings(ob: bpy.types.Object) -> dict:
@@ -199,11 +207,10 @@ def _settings(ob: bpy.types.Object) -> dict:
     (_BAKED), as Blender holds them now (vectors as lists, as ID properties give them back);
     a setting this Blender lacks is left out."""
     data = ob.data
-    values = {name: getattr(ob, name) for name in _present(ob, _OBJECT_SETTINGS)}
+    values = _read(ob, _OBJECT_SETTINGS)
     values["scale"] = list(ob.scale)
     values["parent"] = ob.parent.name_full if ob.parent is not None else ""
-    for name in _present(data, _LIGHT_SETTINGS + _TYPE_SETTINGS.get(data.type, ())):
-        value = getattr(data, name)
+    for name, value in _read(data, _LIGHT_SETTINGS + _TYPE_SETTINGS.get(data.type, ())).items():
         values[name] = value if isinstance(value, (bool, int, float, str)) else list(value)
     cycles = getattr(data, "cycles", None)
     if cycles is not None and hasattr(cycles, "use_multiple_importance_sampling"):
@@ -457,7 +464,8 @@ def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, powe
     ob.scale = (1.0, 1.0, 1.0)
     tag = ob.indirect_spotlight
     tag.generated = True
-    tag.keep = False
+    if tag.keep:  # only where set: its update callback recounts the kept lights
+        tag.keep = False
     tag.bake_id = bake_id
     tag.sun = sun
     tag.flux_w = flux_w
@@ -576,14 +584,27 @@ def _moved_into(collection: bpy.types.Collection, reused: list[bpy.types.Object]
             collection.objects.link(ob)
 
 
-def emit(scene: bpy.types.Scene, batches: list[LightBatch],
-         keep_edits: bool = True, every_sun: bool = False) -> list[bpy.types.Object]:
+def _kept_of(existing: list[bpy.types.Object], protected: list | None) -> list:
+    """Of the lights a bake replaces, the protected ones: looked up now, or those of
+    `protected` (all the scene's, found earlier) among them (a light and its partner share
+    a sun, so none of them depends on another sun's lights)."""
+    if protected is None:
+        return _protected(existing)
+    replaced = set(existing)
+    return [ob for ob in protected if ob in replaced]
+
+
+def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = True,
+         every_sun: bool = False, protected: list[bpy.types.Object] | None = None
+         ) -> list[bpy.types.Object]:
     """Replace the generated lights of the batches' suns (and of suns that light nothing any
     more: _replaced_suns), or with every_sun of all suns, by the batches' lights; returns
     the new lights. Other suns' lights and records stay as they are.
 
     keep_edits : lights the artist kept or edited stay, and so do the records of deleted
         ones; False replaces every generated light of those suns and forgets their records.
+    protected : protected_lights(scene) as the caller found it, still true now (a bake with
+        no edit possible since it looked), or None to look now.
     The previous bake's free light objects are reused in name order (deleting and creating
     thousands of IDs costs seconds; updating them costs milliseconds); only the shortfall
     is created and only the surplus deleted.
@@ -594,7 +615,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch],
     everyone = generated_lights(scene)
     existing = sorted((ob for ob in everyone if replaced(ob.indirect_spotlight.sun)),
                       key=lambda ob: ob.name)
-    protected = _protected(existing) if keep_edits else []
+    protected = _kept_of(existing, protected) if keep_edits else []
     protected_set = set(protected)
     free = [ob for ob in existing if ob not in protected_set]
     reused = [ob for ob in free if ob.data.type in ("SPOT", "AREA")
@@ -707,9 +728,11 @@ def baked_flux_w(scene: bpy.types.Scene, objects: list[bpy.types.Object]) -> np.
     """The texels' flux (3,) W the given generated lights carry, read back from Blender's
     power and colour and divided by their bounce intensity (so it compares with the RSM's
     flux); a light at intensity 0 counts its stored flux."""
+    by_factor: dict[float, list[bpy.types.Object]] = {}
+    for ob in objects:  # a few factors (one per sun): the lights are read per factor at once
+        by_factor.setdefault(light_intensity(ob, scene), []).append(ob)
     total = np.zeros(3)
-    for ob in objects:
-        factor = light_intensity(ob, scene)
-        total += (emitted_flux_w([ob]) / factor if factor > 0.0
-                  else np.array(ob.indirect_spotlight.flux_w))
+    for factor, group in by_factor.items():
+        total += (emitted_flux_w(group) / factor if factor > 0.0
+                  else np.array([ob.indirect_spotlight.flux_w for ob in group]).sum(axis=0))
     return total

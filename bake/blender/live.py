@@ -7,8 +7,10 @@ self-estimate), and once nothing has changed for QUIET_S, one bake at the chosen
 a step per tick, which a newer
 change cancels (a bake closed early emits nothing) and so wins. Each is the one bake
 (pipeline.bake / bake_steps) with keep_edits, so hand edits, Keep, deleted lights, per-sun
-intensity and the light budget behave exactly as in a re-bake. The ray-cast tree is reused
-from bake to bake until the geometry changes (pipeline.Reuse).
+intensity and the light budget behave exactly as in a re-bake. The ray-cast tree and the
+temporary scene the sun's view renders in are reused from bake to bake until the geometry
+changes (pipeline.Reuse); the scene is removed once the final bake is out, before a save and
+when Live stops, so the file holds it only while the sun moves.
 
 Undo: Live pushes no undo step. The change that moved the sun is the step (Blender's
 transform pushes one when the mouse is released); the lights a Live bake emits ride along
@@ -115,6 +117,7 @@ def stop(error: str = "") -> None:
         return
     if held.final is not None:
         held.final.close()
+    held.reuse.close()
     scene = bpy.data.scenes.get(held.scene_name)
     if scene is not None:
         settings = scene.indirect_spotlights
@@ -136,8 +139,8 @@ def sync_flags() -> None:
 def what_changed(updates) -> set[str]:
     """What a depsgraph's updates changed, of what Live follows: "sun" (a sun lamp's object
     or data: rotation, colour, strength, angle; or a material), "geometry" (a surface
-    object's), "lights" (a generated light edited or kept: no bake, but the next run's
-    re-bakes start from them), "objects" (objects added or removed, whichever they were:
+    object's), "lights" (a generated light edited or kept, or any other lamp's data changed:
+    no bake, but the next run's re-bakes start from them and look again at which are kept), "objects" (objects added or removed, whichever they were:
     level_objects tells). Other lamps change nothing Live bakes."""
     found = set()
     for update in updates:
@@ -146,8 +149,8 @@ def what_changed(updates) -> set[str]:
             if update.is_updated_geometry:
                 found.add("objects")
         elif isinstance(block, bpy.types.Light):
-            if block.type == "SUN":
-                found.add("sun")
+            # Another lamp's data may be a generated light's (its power, say): an edit.
+            found.add("sun" if block.type == "SUN" else "lights")
         elif isinstance(block, bpy.types.Material):
             found.add("sun")
         elif isinstance(block, bpy.types.Mesh):
@@ -209,7 +212,7 @@ def on_undo(*_args) -> None:
     the data Live held is gone: bake again, with a new ray-cast tree."""
     held = _session
     if held is not None:
-        held.reuse.forget()
+        held.reuse.after_undo()
         held.changed, held.changed_at_s = True, time.monotonic()
         scene = bpy.data.scenes.get(held.scene_name)
         if scene is not None:
@@ -222,11 +225,19 @@ def on_load(*_args) -> None:
     stop()
 
 
+def on_save(*_args) -> None:
+    """The file is about to be written: the temporary scene the drafts render in is not
+    part of it (the next draft makes it anew)."""
+    held = _session
+    if held is not None:
+        held.reuse.close()
+
+
 def _handlers():
     handlers = bpy.app.handlers
     return ((handlers.depsgraph_update_post, on_depsgraph_update),
             (handlers.undo_post, on_undo), (handlers.redo_post, on_undo),
-            (handlers.load_pre, on_load))
+            (handlers.load_pre, on_load), (handlers.save_pre, on_save))
 
 
 def tick() -> float | None:
@@ -281,6 +292,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
         held.finals += 1
         held.last_report = finished.value
         held.reuse.forget_sources()  # the next run's re-bakes start from these lights
+        held.reuse.close()  # no temporary scene stays in the file while Live waits
         with _OwnUpdates(held, context):
             scene.indirect_spotlights.store_report(finished.value)
         return IDLE_S

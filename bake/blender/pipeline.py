@@ -27,6 +27,7 @@ from ..core.solve import Level, SunLights, solve_steps
 from ..core.steps import staged
 from ..core.sun_camera import render_origin
 from . import bounce_capture, capture, emit
+from .render_scene import HeldRenderScene
 from .surfaces import RenderedSurfaces
 
 StageProgress = Callable[[str, float], None]
@@ -50,13 +51,20 @@ class Reuse:
         bake (emit.previous_sources). A re-bake gives each texel to the recorded source
         nearest it, kept or not, so a bake after a draft would depend on the draft; with
         these, every bake of the run is the re-bake that pressing Bake would have made.
+    protected : the generated lights a re-bake keeps (emit.protected_lights), as the run's
+        last look found them: a bake changes none of them, so they hold until the lights
+        change (forget_sources).
+    render_scene : the temporary scene the sun's view renders in (HeldRenderScene).
     Whoever holds it calls forget() when the geometry, the bake volume or the view layer may
-    have changed, and forget_sources() when the generated lights changed (an edit, a Keep,
-    a deletion, a finished run).
+    have changed, after_undo() after an undo or redo, forget_sources() when the generated
+    lights changed (an edit, a Keep, a deletion, a finished run), and close() when the run
+    ends or the file is saved.
     """
 
     surfaces: RenderedSurfaces | None = None
     previous: dict[int, dict] = field(default_factory=dict)
+    protected: list | None = None
+    render_scene: HeldRenderScene = field(default_factory=HeldRenderScene)
 
     def surfaces_for(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
                      origin_m: np.ndarray) -> RenderedSurfaces:
@@ -74,17 +82,39 @@ class Reuse:
             self.previous[bounce_number] = emit.previous_sources(scene, bounce=bounce_number)
         return self.previous[bounce_number]
 
+    def protected_lights(self, scene: bpy.types.Scene) -> list:
+        """emit.protected_lights as the run last found them (looked up again after
+        forget_sources)."""
+        if self.protected is None:
+            self.protected = emit.protected_lights(scene)
+        return self.protected
+
     def forget(self) -> None:
         self.surfaces = None
         self.forget_sources()
+        self.render_scene.discard()
+
+    def after_undo(self) -> None:
+        self.surfaces = None
+        self.forget_sources()
+        self.render_scene.forget()
+
+    def close(self) -> None:
+        """Remove the held render scene (the next bake of the run makes it anew)."""
+        self.render_scene.close()
 
     def forget_sources(self) -> None:
         self.previous = {}
+        self.protected = None
 
 
 def _previous_sources(scene: bpy.types.Scene, reuse: Reuse | None, bounce_number: int = 1):
     return (emit.previous_sources(scene, bounce=bounce_number) if reuse is None
             else reuse.previous_sources(scene, bounce_number))
+
+
+def _protected_lights(scene: bpy.types.Scene, reuse: Reuse | None) -> list:
+    return emit.protected_lights(scene) if reuse is None else reuse.protected_lights(scene)
 
 
 @dataclass
@@ -129,7 +159,7 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
     Raises BakeError (a user-facing message) or BakeCancelled (raised by progress); either
     way nothing was emitted and the previous bake's lights are intact.
     """
-    steps = bake_steps(context, settings, keep_edits, estimate, reuse)
+    steps = bake_steps(context, settings, keep_edits, estimate, reuse, uninterrupted=True)
     try:
         return clustering.drain(steps, None if progress is None
                                 else lambda step: progress(*step))
@@ -138,18 +168,25 @@ def bake(context: bpy.types.Context, settings: BakeSettings,
 
 
 def bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool = True,
-               estimate: bool = True, reuse: Reuse | None = None):
+               estimate: bool = True, reuse: Reuse | None = None,
+               uninterrupted: bool = False):
     """Generator of the bake (arguments as bake's): yields (stage, fraction of the whole
     done) between steps and returns the BakeReport. Closing it before the end cancels the
     bake: the lights are emitted in one last step, so nothing is half-emitted. NumPy's BLAS
     runs on one thread until it ends (threads.single_threaded_blas: the bake's products gain
-    nothing from threads, and on busy cores they lose much)."""
+    nothing from threads, and on busy cores they lose much).
+
+    uninterrupted : the steps run one after another with no edit possible between them
+    (bake drains them at once), so the lights kept at the start are the ones kept at
+    emission, which then does not look again (a modal bake lets the artist edit meanwhile).
+    """
     with threads.single_threaded_blas():
-        return (yield from _bake_steps(context, settings, keep_edits, estimate, reuse))
+        return (yield from _bake_steps(context, settings, keep_edits, estimate, reuse,
+                                       uninterrupted))
 
 
 def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: bool,
-                estimate: bool, reuse: Reuse | None):
+                estimate: bool, reuse: Reuse | None, uninterrupted: bool):
     started = time.perf_counter()
     settings = settings.validated()
     inputs = _scene_inputs(context, settings, keep_edits, reuse)
@@ -167,7 +204,8 @@ def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: 
     yield "emit", BEFORE_EMIT
     tick = time.perf_counter()
     created = emit.emit(inputs.scene, baked.batches, keep_edits=keep_edits,
-                        every_sun=not settings.sun_name)
+                        every_sun=not settings.sun_name,
+                        protected=inputs.protected if uninterrupted else None)
     inputs.view_layer.update()  # the new lights' matrix_world, for whoever reads them next
     baked.seconds["emit"] = time.perf_counter() - tick
     # Reported, not baked: the lights are out before the estimate (and a bake is never
@@ -232,7 +270,7 @@ def _scene_inputs(context: bpy.types.Context, settings: BakeSettings,
     return _Inputs(scene, view_layer, lit, [sun for sun in suns if sun.is_dark],
                    Level(surfaces, corners, reach_m, framed.boxes_m),
                    _previous_sources(scene, reuse) if keep_edits else {},
-                   emit.protected_lights(scene) if keep_edits else [], framed, reuse)
+                   _protected_lights(scene, reuse) if keep_edits else [], framed, reuse)
 
 
 def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_edits: bool,
@@ -287,7 +325,8 @@ def _capture(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings):
     depth = framed.depth_corners_m if framed.volume is not None or framed.left_out else None
     try:
         return capture.capture(inputs.scene, inputs.view_layer, inputs.level.corners_m, sun,
-                               settings.resolution, settings.engine, depth)
+                               settings.resolution, settings.engine, depth,
+                               inputs.reuse.render_scene if inputs.reuse else None)
     except MemoryError as error:
         raise BakeError(f"not enough memory to capture {settings.resolution}² texels: "
                         "lower the resolution") from error

@@ -28,7 +28,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from ..blender import capture, emit, exr
+from ..blender import capture, emit, exr, render_scene
 from . import metrics, png
 from ..core import clustering
 from ..core.errors import BakeError, BakeInputError
@@ -174,7 +174,7 @@ def evaluation_scene(scene: bpy.types.Scene):
         # The copy starts with no bake of its own: the user's records of kept and deleted
         # lights would otherwise keep their surfaces out of the evaluated bake.
         temp.indirect_spotlights.sources.clear()
-        with capture.black_world(temp, "evaluate"):
+        with render_scene.black_world(temp, "evaluate"):
             yield temp
     finally:
         _remove_baked(temp)
@@ -195,7 +195,7 @@ def _only_these_lights_render(scene: bpy.types.Scene, keep: set[str]):
     """Hide every lamp of the scene except those named in `keep` for one render; restores
     every hide_render as it was."""
     lamps = [ob for ob in scene.objects if ob.type == "LIGHT"]
-    lamps += [ob for ob in capture.instanced_lamps(scene.objects) if ob not in lamps]
+    lamps += [ob for ob in render_scene.instanced_lamps(scene.objects) if ob not in lamps]
     saved = [(ob, ob.hide_render) for ob in lamps]
     try:
         for ob in lamps:
@@ -274,7 +274,7 @@ def _render(scene: bpy.types.Scene, layer_name: str, directory: str, name: str,
     path = os.path.join(directory, f"{name}.exr")
     scene.render.filepath = path
     started = time.perf_counter()
-    with capture._render_log_silenced():
+    with render_scene.render_log_silenced():
         result = bpy.ops.render.render(write_still=True, scene=scene.name, layer=layer_name)
     seconds = time.perf_counter() - started
     if "FINISHED" not in result or not os.path.exists(path):
@@ -443,7 +443,7 @@ def _emissive_materials(view_layer: bpy.types.ViewLayer) -> list[str]:
     """Materials of rendering objects with a non-black emission: their light is not the sun's
     and would count in the renders."""
     found = set()
-    for ob in capture.renderable_objects(view_layer):
+    for ob in render_scene.renderable_objects(view_layer):
         for slot in getattr(ob, "material_slots", ()):
             material = slot.material
             if material is None or not material.node_tree:
