@@ -47,6 +47,8 @@ class Reuse:
 
     surfaces : the ray-cast tree of the surfaces that render, built by the first bake that
         casts, while the geometry stays as it was.
+    framing : what the sun's view frames (capture.level_framing), per view layer and bake
+        volume (where it stands), while the geometry stays as it was.
     previous : per bounce, the sources of the lights as they were before the run's first
         bake (emit.previous_sources). A re-bake gives each texel to the recorded source
         nearest it, kept or not, so a bake after a draft would depend on the draft; with
@@ -62,6 +64,7 @@ class Reuse:
     """
 
     surfaces: RenderedSurfaces | None = None
+    framing: dict[tuple, framing.Framing | None] = field(default_factory=dict)
     previous: dict[int, dict] = field(default_factory=dict)
     protected: list | None = None
     render_scene: HeldRenderScene = field(default_factory=HeldRenderScene)
@@ -82,6 +85,16 @@ class Reuse:
             self.previous[bounce_number] = emit.previous_sources(scene, bounce=bounce_number)
         return self.previous[bounce_number]
 
+    def framing_for(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
+                    volume_name: str) -> framing.Framing | None:
+        """capture.level_framing as it was for this view layer and volume, else anew."""
+        volume = bpy.data.objects.get(volume_name) if volume_name else None
+        key = (view_layer.name, volume_name,
+               tuple(map(tuple, volume.matrix_world)) if volume is not None else None)
+        if key not in self.framing:
+            self.framing[key] = capture.level_framing(view_layer, depsgraph, volume_name)
+        return self.framing[key]
+
     def protected_lights(self, scene: bpy.types.Scene) -> list:
         """emit.protected_lights as the run last found them (looked up again after
         forget_sources)."""
@@ -91,11 +104,13 @@ class Reuse:
 
     def forget(self) -> None:
         self.surfaces = None
+        self.framing = {}
         self.forget_sources()
         self.render_scene.discard()
 
     def after_undo(self) -> None:
         self.surfaces = None
+        self.framing = {}
         self.forget_sources()
         self.render_scene.forget()
 
@@ -254,7 +269,9 @@ def _scene_inputs(context: bpy.types.Context, settings: BakeSettings,
         raise BakeInputError(f"nothing is lit: sun {names} has zero strength or a black colour"
                         if len(suns) == 1 else
                         f"nothing is lit: every sun ({names}) has zero strength or a black colour")
-    framed = capture.level_framing(view_layer, depsgraph, settings.volume_name)
+    framed = (capture.level_framing(view_layer, depsgraph, settings.volume_name)
+              if reuse is None else reuse.framing_for(view_layer, depsgraph,
+                                                       settings.volume_name))
     if framed is None:
         raise BakeInputError("nothing for the sun to light: the scene has no geometry that "
                              "renders")
