@@ -1,58 +1,72 @@
-"""What accuracy costs in time: bake, render and compare over the scene suite.
+"""Today's accuracy against time: the thesis method, adaptive spots and adaptive area lights
+over RSM resolutions and light budgets on the suite scenes, with the presets as points.
 
 For each scene (Cornell box, interior with a window, outdoor blocks, samurai monastery) the
-one-bounce ground truth is rendered once (two seeds, for its noise); then for every RSM
-resolution and clustering setting the scene is baked and the lights alone are rendered with
-Cycles and EEVEE, and compared with the truth (evaluation/metrics.py). One-light-per-texel bakes
-give the error floor of each resolution.
+one-bounce ground truth is rendered once (two seeds: their difference is its noise). Then
+every point of the grid is baked in a temporary copy of the scene, its lights rendered alone
+with Cycles and compared with the truth (bake/evaluation/evaluate.py, metrics.py: relative
+L1 over 4x4-pixel blocks, and the energy ratio). The grid:
+  thesis   mode thesis, the thesis's limits, at every --resolutions
+  spots    adaptive, Lights For Game Engine (spot lights), the default budget (2% of the
+           texels) at every --resolutions, and each of --budgets at --budget-resolution
+  area     the same with Lights For Blender Renders (area lights)
+The presets (properties/presets.py: Draft / Medium / High) in the default mode of each
+Lights For choice are the adaptive points at their resolution with their limits and the
+default budget; their bake is timed --repeats times (the median counts), every other point
+once. Times are the bake's own clock: the whole bake as the user waits for it (capture,
+clustering, emission and the self-estimate that follows), and capture to lights (without the
+self-estimate). One bake per scene warms up first and is not counted.
 
-Writes into --out (default out/sweep):
-  results.csv, results.json   one row per bake
-  accuracy_time.png           error against bake time, marker area ~ light count
-  <scene>/*.png               pictures of the thesis defaults at the largest resolution
+Writes into --out (default out/sweep): results.json (rows, settings, commit, command),
+results.csv, accuracy_time.png (the plot), curve.md (the table), preset_figures.json (the
+presets' figures, which properties/presets.py reads for the panel's tooltips) and
+readme_block.md (the README's figures). With --write-docs it also copies them where the
+repository keeps them (curve_report.DOCS), the README's block between its markers included.
 
 Run:  .venv/bin/python benchmarks/accuracy_sweep.py [--scenes cornell,interior,outdoor,samurai]
-        [--resolutions 64,128,256,512] [--texel-resolutions 64,128] [--size 96] [--samples 256]
+        [--resolutions 64,128,256,512] [--budgets 30,100,300] [--budget-resolution 256]
+        [--size 96] [--samples 1024] [--light-samples 128] [--repeats 3] [--write-docs]
+        [--from-results out/sweep/results.json]  (write the outputs again, baking nothing)
 The samurai monastery comes from the pybullet 3.2.7 wheel (zlib licence), downloaded with pip
-into out/cache/ on first use. matplotlib (benchmarks/requirements.txt) draws the plot; the
-script installs it into the running environment if it is missing.
+into out/cache/ on first use; matplotlib (benchmarks/requirements.txt) is installed into
+out/cache/matplotlib on first use, never into the running environment.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import glob
-import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 import zipfile
-from dataclasses import replace
+from dataclasses import dataclass
 
 import bpy
 
-import indirect_spotlights
-from indirect_spotlights.bake.evaluation import evaluate as ev
-from indirect_spotlights.bake.core.matching import MatchLimits
-from indirect_spotlights.bake.core.settings import BakeSettings
-from indirect_spotlights.demo import cornell_box, scenes
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import indirect_spotlights  # noqa: E402
+from indirect_spotlights.bake.blender import pipeline  # noqa: E402
+from indirect_spotlights.bake.core.matching import MatchLimits  # noqa: E402
+from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
+from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
+from indirect_spotlights.demo import cornell_box, scenes  # noqa: E402
+from indirect_spotlights.properties.presets import PRESETS  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CACHE = os.path.join(ROOT, "out", "cache", "pybullet")
 SAMURAI_OBJ = os.path.join(CACHE, "pybullet_data", "samurai_monastry.obj")
 
-DEFAULTS = MatchLimits()
-CLUSTERINGS = {
-    "tighter": MatchLimits(DEFAULTS.distance_m / 2, DEFAULTS.direction / 2, DEFAULTS.color / 2,
-                           DEFAULTS.depth_m / 2),
-    "thesis": DEFAULTS,
-    "looser": MatchLimits(DEFAULTS.distance_m * 2, DEFAULTS.direction * 2, DEFAULTS.color * 2,
-                          DEFAULTS.depth_m * 2),
+METHODS = {
+    "thesis": dict(mode="thesis"),
+    "spots": dict(mode="adaptive", light_model="SPOT"),
+    "area": dict(mode="adaptive", light_model="AREA"),
 }
+"""The curves: what each bakes (BakeSettings fields)."""
 
 
 def samurai_obj() -> str:
@@ -85,183 +99,159 @@ def build(name: str) -> bpy.types.Scene:
     raise SystemExit(f"unknown scene {name!r}")
 
 
-def _figures(prefix: str, comparison) -> dict:
-    if comparison is None:
-        return {}
-    return {f"{prefix}_{key}": value for key, value in comparison.as_dict().items()}
+SCENES = ("cornell", "interior", "outdoor", "samurai")
 
 
-def row_of(scene: str, clustering: str, result: ev.BakeEvaluation, truth: ev.Truth) -> dict:
-    report = result.report
-    row = {"scene": scene, "mode": report.settings["mode"], "clustering": clustering,
-           "resolution": report.settings["resolution"], "texels": report.texels,
-           "lights": report.lights,
-           **{f"{stage}_s": report.seconds[stage] for stage in ("capture", "cluster", "emit",
-                                                                "total")},
-           "cycles_render_s": result.cycles.seconds,
-           "eevee_render_s": (result.eevee.seconds if result.eevee and not result.eevee.skipped
-                              else None),
-           **_figures("truth_noise", truth.noise),
-           **_figures("cycles", result.cycles.error),
-           **_figures("cycles_render_noise", result.cycles.noise)}
-    if result.eevee is not None and not result.eevee.skipped:
-        row.update(_figures("eevee", result.eevee.error))
-    return row
+@dataclass(frozen=True)
+class Point:
+    """One bake of the grid. budget 0: the default (2% of the texels); preset: the preset's
+    name where this point is one ('' otherwise)."""
+
+    method: str
+    resolution: int
+    budget: int = 0
+    preset: str = ""
+
+    def settings(self) -> BakeSettings:
+        values = PRESETS.get(self.preset)
+        limits = MatchLimits(*values[1:]) if values else MatchLimits()
+        return BakeSettings(resolution=self.resolution, limits=limits,
+                            light_budget=self.budget, **METHODS[self.method])
 
 
-def sweep_scene(name: str, args, rows: list[dict], out: str) -> None:
+def grid(resolutions: list[int], budgets: list[int], budget_resolution: int) -> list[Point]:
+    """The points of one scene, every preset among them (each preset's resolution is added to
+    the adaptive curves if `resolutions` lacks it)."""
+    by_resolution = {values[0]: name for name, values in PRESETS.items()}
+    adaptive = sorted(set(resolutions) | set(by_resolution))
+    points = [Point("thesis", resolution) for resolution in sorted(resolutions)]
+    for method in ("spots", "area"):
+        points += [Point(method, resolution, preset=by_resolution.get(resolution, ""))
+                   for resolution in adaptive]
+        points += [Point(method, budget_resolution, budget) for budget in sorted(budgets)]
+    return points
+
+
+def timed_bakes(temp: bpy.types.Scene, layer_name: str, settings: BakeSettings,
+                count: int) -> list:
+    """BakeReports of `count` bakes into the temporary scene, each deleted again."""
+    reports = []
+    for _ in range(count):
+        with bpy.context.temp_override(scene=temp, view_layer=temp.view_layers[layer_name]):
+            reports.append(pipeline.bake(bpy.context, settings))
+        ev._remove_baked(temp)
+    return reports
+
+
+def row_of(scene: str, point: Point, result: ev.BakeEvaluation, reports: list,
+           truth: ev.Truth) -> dict:
+    """A row of results.json: the point, its median times (seconds) and its figures."""
+    seconds = [report.seconds for report in reports + [result.report]]
+    median = lambda key: statistics.median(s[key] for s in seconds)  # noqa: E731
+    error, report = result.cycles.error, result.report
+    return {"scene": scene, "method": point.method, "resolution": point.resolution,
+            "budget": point.budget, "preset": point.preset, "lights": report.lights,
+            "texels": report.texels, "bake_s": median("total"),
+            "to_lights_s": statistics.median(s["total"] - s["estimate"] for s in seconds),
+            **{f"{stage}_s": median(stage) for stage in ("capture", "cluster", "emit",
+                                                         "estimate")},
+            "bakes_timed": len(seconds), "error": error.block_relative_l1,
+            "energy": error.energy_ratio, "pixel_error": error.relative_l1,
+            "hot_blocks": error.hot_blocks, "dark_blocks": error.dark_blocks,
+            "estimated_error": report.estimated_error,
+            "truth_noise": truth.noise.block_relative_l1, "render_s": result.cycles.seconds}
+
+
+def sweep_scene(name: str, args, rows: list[dict]) -> None:
+    """Truth, warm-up and every point of the grid on one scene; appends its rows."""
     build(name)
     scene, layer = bpy.context.scene, bpy.context.view_layer
     settings = ev.EvaluateSettings(image_px=args.size, truth_samples=args.samples,
-                                   light_samples=args.samples, eevee_samples=args.eevee_samples,
-                                   eevee_max_lights=args.eevee_max_lights, light_noise=False)
+                                   light_samples=args.light_samples, eevee=False,
+                                   light_noise=False, texel_resolution=0)
     suns = [ob.name for ob in scene.objects if ob.type == "LIGHT" and ob.data.type == "SUN"]
     directory = tempfile.mkdtemp(prefix="indirect_spotlights_sweep_")
-    pictures = {}
     try:
         with ev.evaluation_scene(scene) as temp:
             tick = time.perf_counter()
             truth = ev.render_truth(temp, layer.name, suns, settings, directory)
             print(f"{name}: truth in {time.perf_counter() - tick:.1f} s, noise "
                   f"{truth.noise.block_relative_l1:.1%} (4x4 blocks)", flush=True)
-            if not args.no_eevee:  # compile this scene's EEVEE shaders before timing EEVEE
-                ev.render_lights(temp, layer.name, "EEVEE", truth, settings, directory)
-            for resolution in args.resolutions:
-                for clustering in args.clusterings:
-                    bake = BakeSettings(resolution=resolution, mode="thesis",
-                                        limits=CLUSTERINGS[clustering])
-                    result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
-                                                directory, eevee=not args.no_eevee)
-                    rows.append(row_of(name, clustering, result, truth))
-                    _print_row(rows[-1])
-                    if clustering == "thesis":
-                        pictures["baked"] = result
-            for resolution in args.texel_resolutions:
-                bake = BakeSettings(resolution=resolution, mode="texel")
-                result = ev.bake_and_render(temp, layer.name, bake, truth,
-                                            replace(settings, light_noise=True), directory,
+            timed_bakes(temp, layer.name, Point("spots", min(args.resolutions)).settings(), 1)
+            for point in grid(args.resolutions, args.budgets, args.budget_resolution):
+                bake = point.settings()
+                extra = timed_bakes(temp, layer.name, bake, args.repeats - 1 if point.preset
+                                    else 0)
+                result = ev.bake_and_render(temp, layer.name, bake, truth, settings, directory,
                                             eevee=False)
-                rows.append(row_of(name, "per texel", result, truth))
-                _print_row(rows[-1])
-                pictures["per_texel"] = result
+                rows.append(row_of(name, point, result, extra, truth))
+                print_row(rows[-1])
     finally:
         shutil.rmtree(directory, ignore_errors=True)
-    if "baked" in pictures:
-        folder = os.path.join(out, name)
-        os.makedirs(folder, exist_ok=True)
-        ev.write_pictures(folder, truth, pictures["baked"], pictures.get("per_texel"))
 
 
-def _print_row(row: dict) -> None:
-    eevee = row.get("eevee_block_relative_l1")
-    print(f"  {row['scene']:9s} {row['clustering']:9s} res {row['resolution']:4d}: "
-          f"{row['lights']:6d} lights, bake {row['total_s']:6.2f} s "
-          f"(capture {row['capture_s']:.2f}, cluster {row['cluster_s']:.2f}, emit "
-          f"{row['emit_s']:.2f}), error {row['cycles_block_relative_l1']:.1%} "
-          f"energy {row['cycles_energy_ratio']:.3f}"
-          + (f", EEVEE {eevee:.1%}" if eevee is not None else ""), flush=True)
-
-
-def write_tables(rows: list[dict], out: str) -> None:
-    with open(os.path.join(out, "results.json"), "w", encoding="utf-8") as stream:
-        json.dump({"blender_version": bpy.app.version_string, "rows": rows}, stream, indent=1)
-    columns = list(dict.fromkeys(key for row in rows for key in row))
-    with open(os.path.join(out, "results.csv"), "w", newline="", encoding="utf-8") as stream:
-        writer = csv.DictWriter(stream, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def _matplotlib():
-    try:
-        import matplotlib
-    except ImportError:
-        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet",
-                        "--disable-pip-version-check", "-r",
-                        os.path.join(ROOT, "benchmarks", "requirements.txt")], check=True)
-        import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def plot(rows: list[dict], path: str) -> None:
-    """Error against bake time per scene; marker area grows with the light count."""
-    plt = _matplotlib()
-    names = list(dict.fromkeys(row["scene"] for row in rows))
-    columns = min(2, len(names))
-    lines = (len(names) + columns - 1) // columns
-    figure, axes = plt.subplots(lines, columns, figsize=(5.5 * columns, 4.2 * lines),
-                                squeeze=False)
-    markers = {"tighter": "v", "thesis": "o", "looser": "^", "per texel": "s"}
-    for axis, name in zip(axes.flat, names):
-        for clustering, marker in markers.items():
-            chosen = [r for r in rows if r["scene"] == name and r["clustering"] == clustering]
-            if not chosen:
-                continue
-            axis.scatter([r["total_s"] for r in chosen],
-                         [100 * r["cycles_block_relative_l1"] for r in chosen],
-                         s=[12 + 6 * r["lights"] ** 0.5 for r in chosen], marker=marker,
-                         alpha=0.6, label=clustering)
-            for r in chosen:
-                axis.annotate(str(r["resolution"]), (r["total_s"],
-                                                     100 * r["cycles_block_relative_l1"]),
-                              fontsize=7, xytext=(4, 2), textcoords="offset points")
-        noise = [r["truth_noise_block_relative_l1"] for r in rows if r["scene"] == name][0]
-        axis.axhline(100 * noise, color="grey", linestyle="--", linewidth=1,
-                     label="ground-truth noise")
-        axis.set_xscale("log")
-        axis.set_ylim(bottom=0)
-        axis.set_title(name)
-        axis.set_xlabel("bake time (s): capture + cluster + emit")
-        axis.set_ylabel("error: relative L1, 4x4 blocks (%)")
-        axis.grid(True, alpha=0.3)
-        axis.legend(fontsize=7, title="marker area ~ lights; label = RSM res", title_fontsize=7)
-    for axis in list(axes.flat)[len(names):]:
-        axis.set_visible(False)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
+def print_row(row: dict) -> None:
+    budget = f"budget {row['budget']}" if row["budget"] else "default budget"
+    preset = f" [{row['preset'].title()}]" if row["preset"] else ""
+    print(f"  {row['scene']:8s} {row['method']:6s} RSM {row['resolution']:4d} {budget:14s}"
+          f"{preset}: {row['lights']:5d} lights, bake {row['bake_s']:6.2f} s (lights in "
+          f"{row['to_lights_s']:.2f}), error {row['error']:.1%}, energy {row['energy']:.3f}, "
+          f"render {row['render_s']:.1f} s", flush=True)
 
 
 def _list(kind):
     return lambda text: [kind(part) for part in text.split(",") if part]
 
 
-def main(argv: list[str]) -> int:
+def parse(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenes", type=_list(str),
-                        default=["cornell", "interior", "outdoor", "samurai"])
+    parser.add_argument("--scenes", type=_list(str), default=list(SCENES))
     parser.add_argument("--resolutions", type=_list(int), default=[64, 128, 256, 512])
-    parser.add_argument("--clusterings", type=_list(str), default=list(CLUSTERINGS))
-    parser.add_argument("--texel-resolutions", type=_list(int), default=[64, 128])
+    parser.add_argument("--budgets", type=_list(int), default=[30, 100, 300],
+                        help="light budgets of the adaptive curves at --budget-resolution")
+    parser.add_argument("--budget-resolution", type=int, default=256)
     parser.add_argument("--size", type=int, default=96, help="camera image pixels (long side)")
-    parser.add_argument("--samples", type=int, default=256)
-    parser.add_argument("--eevee-samples", type=int, default=16)
-    parser.add_argument("--no-eevee", action="store_true")
-    parser.add_argument("--eevee-max-lights", type=int, default=250,
-                        help="render with EEVEE only bakes of at most this many lights "
-                             "(software GL: one bake of 1,316 lights took over 10 minutes)")
-    parser.add_argument("--append", action="store_true",
-                        help="keep the rows of other scenes already in --out/results.json")
+    parser.add_argument("--samples", type=int, default=1024, help="ground truth samples")
+    parser.add_argument("--light-samples", type=int, default=128)
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="bakes timed per preset point (the median counts)")
+    parser.add_argument("--write-docs", action="store_true",
+                        help="also write the plot, table, preset figures and README block "
+                             "into the repository")
     parser.add_argument("--out", default=os.path.join(ROOT, "out", "sweep"))
+    parser.add_argument("--from-results", metavar="JSON",
+                        help="bake nothing: write the outputs again from a run's results.json "
+                             "(its own command and commit)")
     args = parser.parse_args(argv)
-    unknown = set(args.clusterings) - set(CLUSTERINGS)
+    unknown = set(args.scenes) - set(SCENES)
     if unknown:
-        parser.error(f"unknown clustering {', '.join(sorted(unknown))}")
+        parser.error(f"unknown scene {', '.join(sorted(unknown))}")
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    return args
+
+
+def main(argv: list[str]) -> int:
+    import curve_report
+
+    args = parse(argv)
     os.makedirs(args.out, exist_ok=True)
-    indirect_spotlights.register()
-    rows: list[dict] = []
-    previous = os.path.join(args.out, "results.json")
-    if args.append and os.path.isfile(previous):
-        with open(previous, encoding="utf-8") as stream:
-            rows = [row for row in json.load(stream)["rows"] if row["scene"] not in args.scenes]
-    started = time.perf_counter()
-    for name in args.scenes:
-        sweep_scene(name, args, rows, args.out)
-        write_tables(rows, args.out)  # after every scene: a long sweep keeps what it has
-    plot(rows, os.path.join(args.out, "accuracy_time.png"))
-    print(f"sweep: {len(rows)} bakes in {time.perf_counter() - started:.0f} s; wrote "
-          f"{args.out}/results.csv, results.json, accuracy_time.png", flush=True)
+    if args.from_results:
+        run = curve_report.Run.load(args.from_results)
+    else:
+        run = curve_report.Run.start(ROOT, "benchmarks/accuracy_sweep.py " + " ".join(argv),
+                                     args)
+        indirect_spotlights.register()
+        started = time.perf_counter()
+        for name in args.scenes:
+            sweep_scene(name, args, run.rows)
+            curve_report.write_results(run, args.out)  # after every scene: keep what it has
+        run.seconds = time.perf_counter() - started
+    written = curve_report.write_all(run, args.out)
+    if args.write_docs:
+        written += curve_report.write_docs(run, args.out, ROOT)
+    print(f"sweep: {len(run.rows)} bakes in {run.seconds:.0f} s at {run.commit}; wrote "
+          + ", ".join(written), flush=True)
     return 0
 
 

@@ -1,11 +1,15 @@
 """Bake quality presets: resolution and matching limits together.
 
-The typical figures shown with each preset are measurements, reproduced by
-`.venv/bin/python benchmarks/presets.py` (docs/performance.md): bake time of the Cornell box
-and light count of the 12 m procedural level on the reference machine (2 CPU cores).
+The figures shown with each preset (its tooltip) come from preset_figures.json, which
+`benchmarks/accuracy_sweep.py --write-docs` writes from the same run as the README's figures
+and docs/curve.md: the preset in the default mode (adaptive) for each Lights For choice,
+on the Cornell box, with the commit it was measured at.
 """
 
 from __future__ import annotations
+
+import json
+import os
 
 PRESETS = {
     # name: (resolution, distance_m, direction, color, depth_m)
@@ -14,31 +18,52 @@ PRESETS = {
     "HIGH": (512, 0.5, 0.05, 0.05, 0.05),
 }
 
-# Measured with benchmarks/presets.py (bpy 4.5, 2 cores); see docs/performance.md.
-# Seconds: the whole bake, then capture to lights (the self-estimate follows the lights).
-# Error: `evaluate` on the Cornell box (docs/performance.md: 96 px, 128 samples, no EEVEE),
-# 4x4-block relative L1 against Cycles' one-bounce ground truth (its noise: 3.3%).
-# They were measured in the Clustered mode, and say so: the adaptive default's figures at
-# the presets' resolutions are not measured yet (docs/levels.md has RSM 128 and 256).
-TYPICAL = {
-    "DRAFT": "Clustered: Cornell box 0.5 s (lights in 0.05 s), error 35%; 12 m level ~70 "
-             "lights",
-    "MEDIUM": "Clustered: Cornell box 0.8 s (lights in 0.19 s), error 27%; 12 m level ~160 "
-              "lights",
-    "HIGH": "Clustered: Cornell box 1.4 s (lights in 0.78 s), error 12%; 12 m level ~500 "
-            "lights",
-}
+FIGURES_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "preset_figures.json")
+LIGHTS_FOR = (("SPOT", "Game Engine"), ("AREA", "Blender Renders"))
+"""The light models as the panel's Lights For names them, in its order."""
 
-# Tooltips: what each preset does for the picture, then its measured figures.
-ITEMS = [
-    ("DRAFT", "Draft", f"Quick look: coarse sampling, loose matching, fewest lights. "
-                       f"{TYPICAL['DRAFT']}"),
-    ("MEDIUM", "Medium", f"Balanced: the method's own matching, a moderate light count. "
-                         f"{TYPICAL['MEDIUM']}"),
-    ("HIGH", "High", f"Final: fine sampling, tight matching, the most faithful bounce light. "
-                     f"{TYPICAL['HIGH']}"),
-    ("CUSTOM", "Custom", "Your own resolution and matching limits"),
-]
+
+def load_figures(path: str = FIGURES_PATH) -> dict:
+    """The measured figures (benchmarks/curve_report.preset_figures), {} if the file is
+    missing or unreadable: the tooltips then leave the figures out."""
+    try:
+        with open(path, encoding="utf-8") as stream:
+            return json.load(stream)
+    except (OSError, ValueError):
+        return {}
+
+
+def typical(name: str, figures: dict) -> str:
+    """The measured figures of one preset as its tooltip shows them ('' without any)."""
+    scene = figures.get("tooltip_scene")
+    measured = figures.get("presets", {}).get(name, {})
+    parts = []
+    for model, label in LIGHTS_FOR:
+        found = measured.get(model, {}).get(scene)
+        if found:
+            parts.append(f"{label} {found['bake_s']:.1f} s, {found['lights']:,} lights, "
+                         f"error {found['error']:.0%}")
+    if not parts:
+        return ""
+    where = figures.get("scene_labels", {}).get(scene, scene)
+    return (f"Measured on the {where} ({figures.get('cpu_cores', '?')} CPU cores, commit "
+            f"{figures.get('commit', '?')}): " + "; ".join(parts))
+
+
+def items(figures: dict) -> list[tuple[str, str, str]]:
+    """The Preset menu's items; each preset's tooltip: what it does, then its figures."""
+    does = (("DRAFT", "Draft", "Quick look: coarse sampling, loose matching, fewest lights."),
+            ("MEDIUM", "Medium", "Balanced: the method's own matching, a moderate light "
+                                 "count."),
+            ("HIGH", "High", "Final: fine sampling, tight matching, the most faithful bounce "
+                             "light."))
+    return [(name, label, f"{text} {typical(name, figures)}".strip())
+            for name, label, text in does] + [
+        ("CUSTOM", "Custom", "Your own resolution and matching limits")]
+
+
+FIGURES = load_figures()
+ITEMS = items(FIGURES)
 
 _FIELDS = ("resolution", "distance_m", "direction", "color", "depth_m")
 _applying = False  # while a preset writes its fields, their updates must not switch to Custom

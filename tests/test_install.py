@@ -56,7 +56,8 @@ def test_build_bundles_openexr_for_every_platform_and_python(dist):
     assert wheels == expected
     assert not any("numpy" in name for name in names), "Blender ships numpy"
     assert {"blender_manifest.toml", "__init__.py", "bake/core/clustering.py", "operators/bake.py",
-            "ui/panel.py", "properties/__init__.py", "cli/__init__.py"} <= names
+            "ui/panel.py", "properties/__init__.py", "properties/preset_figures.json",
+            "cli/__init__.py"} <= names
     assert not any(name.startswith(("tests/", ".venv", ".git/", "out/", "dist/", "scripts/"))
                    for name in names)
     for plat in PLATFORMS:

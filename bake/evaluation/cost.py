@@ -6,7 +6,7 @@ the texels. Capture (one render of res x res texels plus reading it back) and cl
 four times the texels) both grow about linearly with the texel count. Emission grows with
 the light count: one light per texel in texel mode (x4); in thesis mode the clusters follow
 the matching limits, which do not change with the resolution, so the count stays about the
-same. benchmarks/accuracy_sweep.py measures how well this holds (docs/accuracy.md).
+same. docs/accuracy.md has how well this held over a sweep of resolutions.
 """
 
 from __future__ import annotations
