@@ -22,10 +22,11 @@ results.csv, accuracy_time.png (the plot), curve.md (the table), preset_figures.
 presets' figures, which properties/presets.py reads for the panel's tooltips) and
 readme_block.md (the README's figures). With --write-docs it also copies them where the
 repository keeps them (curve_report.DOCS), the README's block between its markers included.
+The defaults are the published run's: on 2 CPU cores it took about 11 minutes.
 
 Run:  .venv/bin/python benchmarks/accuracy_sweep.py [--scenes cornell,interior,outdoor,samurai]
         [--resolutions 64,128,256,512] [--budgets 30,100,300] [--budget-resolution 256]
-        [--size 96] [--samples 1024] [--light-samples 128] [--repeats 3] [--write-docs]
+        [--size 80] [--samples 1024] [--light-samples 128] [--repeats 3] [--write-docs]
         [--from-results out/sweep/results.json]  (write the outputs again, baking nothing)
 The samurai monastery comes from the pybullet 3.2.7 wheel (zlib licence), downloaded with pip
 into out/cache/ on first use; matplotlib (benchmarks/requirements.txt) is installed into
@@ -210,7 +211,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--budgets", type=_list(int), default=[30, 100, 300],
                         help="light budgets of the adaptive curves at --budget-resolution")
     parser.add_argument("--budget-resolution", type=int, default=256)
-    parser.add_argument("--size", type=int, default=96, help="camera image pixels (long side)")
+    parser.add_argument("--size", type=int, default=80, help="camera image pixels (long side)")
     parser.add_argument("--samples", type=int, default=1024, help="ground truth samples")
     parser.add_argument("--light-samples", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=3,

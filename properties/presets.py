@@ -46,8 +46,8 @@ def typical(name: str, figures: dict) -> str:
     if not parts:
         return ""
     where = figures.get("scene_labels", {}).get(scene, scene)
-    return (f"Measured on the {where} ({figures.get('cpu_cores', '?')} CPU cores, commit "
-            f"{figures.get('commit', '?')}): " + "; ".join(parts))
+    return (f"Measured in Adaptive mode on the {where} ({figures.get('cpu_cores', '?')} CPU "
+            f"cores, commit {figures.get('commit', '?')}): " + "; ".join(parts))
 
 
 def items(figures: dict) -> list[tuple[str, str, str]]:
