@@ -22,7 +22,7 @@ results.csv, accuracy_time.png (the plot), curve.md (the table), preset_figures.
 presets' figures, which properties/presets.py reads for the panel's tooltips) and
 readme_block.md (the README's figures). With --write-docs it also copies them where the
 repository keeps them (curve_report.DOCS), the README's block between its markers included.
-The defaults are the published run's: on 2 CPU cores it took about 11 minutes.
+The defaults are the published run's: on 2 quiet CPU cores it took 7 minutes (72 bakes).
 
 Run:  .venv/bin/python benchmarks/accuracy_sweep.py [--scenes cornell,interior,outdoor,samurai]
         [--resolutions 64,128,256,512] [--budgets 30,100,300] [--budget-resolution 256]
