@@ -326,10 +326,8 @@ def _set(struct, **values) -> None:
     it rendered with untouched, and Cycles' persistent data with them."""
     for name, value in values.items():
         now = getattr(struct, name)
-        if isinstance(value, float) and not isinstance(now, str):
-            same = abs(now - value) <= 1e-6 * max(1.0, abs(value))
-        else:
-            same = now == value
+        same = (abs(now - value) <= 1e-6 * max(1.0, abs(value)) if isinstance(value, float)
+                else now == value)
         if not same:
             setattr(struct, name, value)
 

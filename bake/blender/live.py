@@ -140,8 +140,9 @@ def what_changed(updates) -> set[str]:
     """What a depsgraph's updates changed, of what Live follows: "sun" (a sun lamp's object
     or data: rotation, colour, strength, angle; or a material), "geometry" (a surface
     object's), "lights" (a generated light edited or kept, or any other lamp's data changed:
-    no bake, but the next run's re-bakes start from them and look again at which are kept), "objects" (objects added or removed, whichever they were:
-    level_objects tells). Other lamps change nothing Live bakes."""
+    no bake, but the next run's re-bakes start from them and look again at which are kept),
+    "objects" (objects added or removed, whichever they were: level_objects tells). Other
+    lamps' objects change nothing Live bakes."""
     found = set()
     for update in updates:
         block = update.id

@@ -103,16 +103,17 @@ class Reuse:
         return self.protected
 
     def forget(self) -> None:
-        self.surfaces = None
-        self.framing = {}
-        self.forget_sources()
+        self._forget_level()
         self.render_scene.discard()
 
     def after_undo(self) -> None:
+        self._forget_level()
+        self.render_scene.forget()
+
+    def _forget_level(self) -> None:
         self.surfaces = None
         self.framing = {}
         self.forget_sources()
-        self.render_scene.forget()
 
     def close(self) -> None:
         """Remove the held render scene (the next bake of the run makes it anew)."""

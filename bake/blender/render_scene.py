@@ -146,16 +146,22 @@ def make_black(world: bpy.types.World) -> bpy.types.World:
     return world
 
 
+def _give_black_world(scene: bpy.types.Scene, name: str) -> bpy.types.World:
+    """Give `scene` (a temporary copy) a new world that emits nothing, and no view layer
+    world override; returns the world (the caller removes it)."""
+    world = make_black(bpy.data.worlds.new(f"IndirectSpotlights {name} world"))
+    scene.world = world
+    for layer in scene.view_layers:
+        if hasattr(layer, "world_override"):  # Blender 4.5+
+            layer.world_override = None
+    return world
+
+
 @contextlib.contextmanager
 def black_world(scene: bpy.types.Scene, name: str):
-    """Give `scene` (a temporary copy) a world of its own that emits nothing, and no view
-    layer world override; the world is removed on leaving."""
-    world = make_black(bpy.data.worlds.new(f"IndirectSpotlights {name} world"))
+    """_give_black_world for a block; the world is removed on leaving."""
+    world = _give_black_world(scene, name)
     try:
-        scene.world = world
-        for layer in scene.view_layers:
-            if hasattr(layer, "world_override"):  # Blender 4.5+
-                layer.world_override = None
         yield world
     finally:
         bpy.data.worlds.remove(world)
@@ -184,7 +190,7 @@ def _open(scene: bpy.types.Scene, geometry: list[bpy.types.Object], origin_m, na
     temp_scene = scene.copy()
     content = bpy.data.collections.new(f"IndirectSpotlights {name} content")
     instancer = bpy.data.objects.new(f"IndirectSpotlights {name} content", None)
-    world = make_black(bpy.data.worlds.new(f"IndirectSpotlights {name} world"))
+    world = _give_black_world(temp_scene, name)
     opened = _Opened(temp_scene, content, instancer, world, key)
     try:
         for block in (temp_scene, content, instancer, world):
@@ -201,10 +207,6 @@ def _open(scene: bpy.types.Scene, geometry: list[bpy.types.Object], origin_m, na
         instancer.instance_collection = content
         instancer.location = (-np.asarray(origin_m, dtype=np.float64)).tolist()
         temp_scene.collection.objects.link(instancer)
-        temp_scene.world = world
-        for layer in temp_scene.view_layers:
-            if hasattr(layer, "world_override"):  # Blender 4.5+
-                layer.world_override = None
     except BaseException:
         _close(opened)
         raise
@@ -295,10 +297,6 @@ class HeldRenderScene:
         """After an undo or redo: drop the held scene without touching it (its IDs may be
         gone); the next render or close() removes whatever copy the file holds."""
         self._opened, self._lost = None, True
-
-    @property
-    def is_open(self) -> bool:
-        return self._opened is not None or self._lost
 
 
 def remove_leftovers() -> int:
