@@ -19,7 +19,8 @@ the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differ
 <scene>/sheet.png (a row per method: truth | baked | difference, three times enlarged).
 
 Run: .venv/bin/python benchmarks/level_suite.py [--scenes nave,storeys] [--methods
-        thesis,spots,area,texel (also spots-on, area-on: adaptive with shadows On)] [--resolution 128] [--size 64] [--samples 1024]
+        thesis,spots,area,texel (also spots-on, area-on: adaptive with shadows On; draft,
+        thesis-draft: Live's drafts now and before)] [--resolution 128] [--size 64] [--samples 1024]
         [--light-samples 128] [--append]
 """
 
@@ -40,7 +41,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
-from indirect_spotlights.bake.core import estimate, landing  # noqa: E402
+from indirect_spotlights.bake.core import estimate, landing, scene_decisions  # noqa: E402
 from indirect_spotlights.bake.evaluation import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
@@ -59,11 +60,18 @@ METHODS = {
     "texel": dict(mode="texel", shadows="ON"),
     "spots-on": dict(mode="adaptive", light_model="SPOT", shadows="ON"),
     "area-on": dict(mode="adaptive", light_model="AREA", shadows="ON"),
+    # Live's drafts (bake/blender/live.py _draft_settings, DRAFT_FIXED), and the thesis
+    # drafts that they replaced.
+    "draft": dict(mode="draft", shadows="ON"),
+    "thesis-draft": dict(mode="thesis", shadows="ON"),
 }
+FIXED = {"draft": ("reach",), "thesis-draft": ("reach",)}
+"""The decisions a method's bakes make the fixed way (scene_decisions.fixed_effects)."""
 DEFAULT_METHODS = ("thesis", "spots", "area", "texel")
 LABELS = {"thesis": "thesis defaults", "spots": "adaptive spots", "area": "adaptive area",
           "texel": "one spot per texel (shadows On)", "spots-on": "adaptive spots, shadows On",
-          "area-on": "adaptive area, shadows On"}
+          "area-on": "adaptive area, shadows On", "draft": "Live draft (grid)",
+          "thesis-draft": "Live draft before (thesis, shadows On)"}
 
 
 def build(name: str) -> bpy.types.Scene:
@@ -124,7 +132,8 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
             for method in args.methods:
                 bake = BakeSettings(resolution=args.resolution, **METHODS[method])
                 sight: list[dict] = []
-                with measured_sight(sight):
+                with measured_sight(sight), \
+                        scene_decisions.fixed_effects(*FIXED.get(method, ())):
                     result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
                                                 directory, eevee=False)
                 results[method] = result

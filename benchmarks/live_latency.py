@@ -1,7 +1,8 @@
 """How long Live takes from a turn of the sun to the lights being updated.
 
 Per scene (the Cornell box; a 12 m level: a floor with 24 blocks, the thesis's 12 m scene
-as benchmarks/synthetic_level.py makes it, built in Blender) and draft RSM resolution:
+as benchmarks/synthetic_level.py makes it, built in Blender; with --scenes also the
+monastery of benchmarks/accuracy_sweep.py, a messy real level) and draft RSM resolution:
 Live is turned on, warmed up, and the sun is turned by 2 degrees 20 times. Each latency is
 the wall time from setting the sun's rotation, through the depsgraph update that Live's
 handler hears, to the end of the timer call that baked the draft (what a viewport waits
@@ -11,11 +12,14 @@ Then the same while another process keeps one core busy.
 
 Run: .venv/bin/python benchmarks/live_latency.py [--turns 20] [--resolutions 64,128]
        [--repeat 1]   (of several runs of the turns, the one with the lowest median)
+       [--scenes cornell,level,monastery] [--draft-mode thesis]   (the drafts before the
+       grid clustering: the thesis's clustering, every light shadowed)
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import statistics
@@ -31,6 +35,7 @@ import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import live  # noqa: E402
 from indirect_spotlights.demo import cornell_box  # noqa: E402
 from indirect_spotlights.demo.scenes import box, diffuse_material  # noqa: E402
+import accuracy_sweep  # noqa: E402
 from blas_threads import busy_cores  # noqa: E402
 from synthetic_level import LEVEL_SIZE_M  # noqa: E402
 
@@ -102,7 +107,13 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--turns", type=int, default=20)
     parser.add_argument("--resolutions", default="64,128")
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--scenes", default="cornell,level")
+    parser.add_argument("--draft-mode", choices=("draft", "thesis"), default="draft")
     args = parser.parse_args(argv)
+    if args.draft_mode != "draft":
+        drafts = live._draft_settings
+        live._draft_settings = lambda settings: dataclasses.replace(
+            drafts(settings), mode=args.draft_mode)
     indirect_spotlights.register()
     live.QUIET_S = math.inf  # drafts only: the final bake is as any bake's
     resolutions = [int(value) for value in args.resolutions.split(",")]
@@ -110,7 +121,9 @@ def main(argv: list[str]) -> int:
     print("| scene | RSM | other load | median ms | worst ms | capture ms | cluster ms "
           "| emit ms | rest ms |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for scene_name, build in (("Cornell box", cornell_box.build), ("12 m level", build_level)):
+    scenes = {"cornell": ("Cornell box", cornell_box.build), "level": ("12 m level", build_level),
+              "monastery": ("monastery", lambda: accuracy_sweep.build("samurai"))}
+    for scene_name, build in (scenes[name] for name in args.scenes.split(",")):
         for busy in (0, 1):
             build()
             bpy.context.scene.indirect_spotlights.resolution = max(resolutions)

@@ -136,6 +136,7 @@ def test_the_lights_follow_three_turns_and_the_final_is_a_plain_bake(level, monk
                                for ob in emit.generated_lights(level)]
     assert math.isnan(session.last_draft.estimated_error)  # drafts skip the self-estimate
     assert session.last_draft.settings["resolution"] == DRAFT_RESOLUTION
+    assert session.last_draft.settings["mode"] == "draft"  # grid_clustering's cubes
     _settle(monkeypatch)
     assert level.indirect_spotlights.last_resolution == FINAL_RESOLUTION
     final = _lights(level)
@@ -183,6 +184,28 @@ def test_turning_the_sun_reuses_the_ray_cast_tree_and_geometry_rebuilds_it(level
     assert session.changed and session.reuse.surfaces is None
     _settle(monkeypatch)
     assert session.reuse.surfaces is not tree and session.reuse.surfaces.tree
+
+
+def test_a_draft_holds_at_most_the_draft_lights_and_the_budget(level, monkeypatch):
+    """However large the level, a draft's lights are bounded (grid_clustering.DRAFT_LIGHTS:
+    its time is per light), and a light budget below that bounds them as in a bake."""
+    from indirect_spotlights.bake.core import grid_clustering
+
+    live.start(bpy.context)
+    session = live.session()
+    _tick()
+    unbounded = session.last_draft.lights
+    assert unbounded > 6
+    monkeypatch.setattr(grid_clustering, "DRAFT_LIGHTS", 6)
+    _turn(bpy.data.objects["Sun"], 5.0)
+    _tick()
+    assert 1 <= session.last_draft.lights <= 6
+    assert len(emit.generated_lights(level)) == session.last_draft.lights
+    level.indirect_spotlights.light_budget = 3
+    _turn(bpy.data.objects["Sun"], 5.0)
+    _tick()
+    assert 1 <= session.last_draft.lights <= 3
+    assert session.last_draft.flux_relative_error < 1e-5  # the draft carries the texels' flux
 
 
 def test_its_own_lights_and_edits_to_them_start_no_bake(level):

@@ -2,8 +2,8 @@
 
 A depsgraph handler only notes what changed: a sun's rotation, colour, strength or angle,
 the level's geometry or its materials (what_changed). A timer does the work: after a change
-it bakes a draft (DRAFT_RESOLUTION, thesis clustering, first bounce only, no
-self-estimate), and once nothing has changed for QUIET_S, one bake at the chosen settings,
+it bakes a draft (DRAFT_RESOLUTION, the grid clustering of grid_clustering.py, first bounce
+only, no self-estimate), and once nothing has changed for QUIET_S, one bake at the chosen settings,
 a step per tick, which a newer
 change cancels (a bake closed early emits nothing) and so wins. Each is the one bake
 (pipeline.bake / bake_steps) with keep_edits, so hand edits, Keep, deleted lights, per-sun
@@ -302,12 +302,14 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
 
 def _draft_settings(settings: BakeSettings) -> BakeSettings:
     """A draft of these settings: the sun's view at DRAFT_RESOLUTION (or lower, as chosen),
-    clustered by the thesis's limits (the adaptive splits took 169 ms of a 213 ms draft of
-    the Cornell box at RSM 64, the thesis's clustering 14 ms), the first bounce only, and
-    every light casting shadows (deciding which need none casts rays from every light: a
-    third of a draft's time on the 12 m level)."""
+    clustered into the cubes of a grid (mode "draft": at most
+    grid_clustering.DRAFT_LIGHTS lights in one pass over the texels, where the thesis's
+    clustering costs about 0.2 ms a light and the adaptive splits took 169 ms of a 213 ms
+    draft of the Cornell box at RSM 64), the first bounce only, and every light casting
+    shadows (deciding which need none casts rays from every light: a third of a draft's
+    time on the 12 m level)."""
     return dataclasses.replace(settings, resolution=min(settings.resolution, DRAFT_RESOLUTION),
-                               mode="thesis", max_bounces=1, shadows="ON")
+                               mode="draft", max_bounces=1, shadows="ON")
 
 
 class _OwnUpdates:

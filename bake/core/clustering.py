@@ -1,10 +1,12 @@
 """Cluster reflective spotlights into aggregate lights (Orsvärn 2014, sections 3.3-3.4).
 
-Pure NumPy, no bpy. Two modes:
+Pure NumPy, no bpy. Three modes:
   * "thesis": sampler refinement (appendix B) then aggregation of every texel into its
     closest matching sampler;
-  * "texel": one light per texel, the reference the thesis compares against.
-Both are deterministic for a given texel order and conserve flux exactly: a light's flux is
+  * "texel": one light per texel, the reference the thesis compares against;
+  * "draft": Live's drafts, at most grid_clustering.DRAFT_LIGHTS lights from the cubes of a
+    world-aligned grid (grid_clustering.py).
+All are deterministic for a given texel order and conserve flux exactly: a light's flux is
 the sum of its texels' flux.
 """
 
@@ -16,10 +18,11 @@ from typing import Callable
 
 import numpy as np
 
+from . import grid_clustering
 from .matching import MatchLimits, chromaticity, match_mask
 from .spatial import CellIndex
 
-MODES = ("thesis", "texel")
+MODES = ("thesis", "texel", "draft")
 
 ProgressCallback = Callable[[float], None]
 """Called with the fraction done, 0..1; may raise to cancel."""
@@ -362,7 +365,8 @@ def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
     normals : (n, 3) unit vectors facing the light source.
     flux_w : (n, 3) reflected flux, W per RGB channel, finite and non-negative.
     area_m2 : (n,) surface area per texel, m².
-    mode : "thesis" or "texel" (one light per texel).
+    mode : "thesis", "texel" (one light per texel) or "draft" (grid_clustering: cubes of
+        at least the distance limit, at most DRAFT_LIGHTS lights).
     colour_flux_w : (n, 3) the flux the colour test sees (a texture-smoothed one, say);
         None: flux_w. The lights always carry flux_w.
     """
@@ -400,6 +404,9 @@ def cluster_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarr
         return aggregate(np.empty(0, dtype=np.int64), positions_m, normals, flux_w, area_m2)
     if mode == "texel":
         labels = np.arange(n, dtype=np.int64)
+    elif mode == "draft":
+        labels = grid_clustering.grid_labels(positions_m, normals, limits.distance_m,
+                                             grid_clustering.DRAFT_LIGHTS)
     else:
         labels = yield from thesis_label_steps(positions_m, normals, colour_flux_w, limits)
     yield 1.0

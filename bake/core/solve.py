@@ -149,6 +149,8 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
         lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w,
                                       rsm.surface_area_m2)
         return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
+    if settings.mode == "draft":  # a cube's mean can lie inside a wall (grid_clustering)
+        lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
     if settings.light_budget:
         lights = clustering.merge_to_budget(lights, local_m, rsm.normals, rsm.flux_w,
                                             rsm.surface_area_m2, max(1, settings.light_budget))
