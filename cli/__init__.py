@@ -168,21 +168,21 @@ def _add_evaluate_parser(commands) -> None:
     evaluate.add_argument("input", nargs="?", help="the .blend to evaluate (default: the open file)")
     evaluate.add_argument("--json", help="write every figure (JSON) here")
     evaluate.add_argument("--images", help="write the pictures (PNG) into this folder")
-    evaluate.add_argument("--engine", choices=("cycles", "eevee"), default="cycles",
-                          help="capture engine of the bake")
-    evaluate.add_argument("--resolution", type=int, default=256,
-                          help="RSM texels along the longer side (default 256)")
-    evaluate.add_argument("--mode", choices=("thesis", "texel", "adaptive"), default="thesis")
-    _add_light_model_options(evaluate, from_scene=False)
-    evaluate.add_argument("--budget", type=int, default=0,
-                          help="most lights of the evaluated bake, 0 for no limit (adaptive: "
-                               "2%% of the texels)")
-    evaluate.add_argument("--sun", default="", help="evaluate only this sun (object name)")
+    # The bake evaluated is the one `bake` (and the panel's Evaluate) would make: the
+    # scene's settings, changed by the options given.
+    evaluate.add_argument("--engine", choices=("cycles", "eevee"),
+                          help=f"capture engine of the bake ({_SCENE})")
+    evaluate.add_argument("--resolution", type=int,
+                          help=f"RSM texels along the longer side ({_SCENE})")
+    evaluate.add_argument("--mode", choices=("thesis", "texel", "adaptive"),
+                          help=f"clustering: thesis (Clustered), texel, adaptive ({_SCENE})")
+    _add_light_model_options(evaluate, from_scene=True)
+    evaluate.add_argument("--budget", type=int,
+                          help=f"most lights of the evaluated bake, 0 for no limit ({_SCENE})")
+    evaluate.add_argument("--sun", help="evaluate only this sun (object name)")
     evaluate.add_argument("--scene", default="", help="scene to evaluate (default: the active one)")
-    for name, default, unit in (("distance", 1.0, "m"), ("direction", 0.1, ""),
-                                ("color", 0.1, ""), ("depth", 0.1, "m")):
-        evaluate.add_argument(f"--{name}", type=float, default=default,
-                              help=f"matching limit (default {default}{unit})")
+    for name in _LIMIT_OPTIONS:
+        evaluate.add_argument(f"--{name}", type=float, help=f"matching limit ({_SCENE})")
     evaluate.add_argument("--size", type=int, default=128,
                           help="camera image pixels along the longer side (default 128)")
     evaluate.add_argument("--samples", type=int, default=256,
@@ -198,9 +198,8 @@ def _add_evaluate_parser(commands) -> None:
     evaluate.add_argument("--bounces", type=int, default=1,
                           help="diffuse bounces of the ground truth (Cycles DiffInd with this "
                                "many), and the bake's max bounces (default 1)")
-    evaluate.add_argument("--bounce-threshold", type=float, default=0.05,
-                          help="the bake's threshold for simulating a further bounce "
-                               "(default 0.05)")
+    evaluate.add_argument("--bounce-threshold", type=float,
+                          help=f"the bake's threshold for simulating a further bounce ({_SCENE})")
     evaluate.add_argument("--no-light-noise", action="store_true",
                           help="render the Cycles lights once (no noise figure for them)")
 
@@ -443,8 +442,8 @@ def _bake_settings(args, scene):
     given."""
     from ..bake.core.errors import BakeError
 
-    def given(options: dict) -> dict:
-        values = {option: getattr(args, option) for option in options}
+    def given(options: dict) -> dict:  # evaluate has only some of the options
+        values = {option: getattr(args, option, None) for option in options}
         return {options[option]: value.upper() if option in _UPPER_CASE else value
                 for option, value in values.items() if value is not None}
 

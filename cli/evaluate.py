@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
 
-from . import (EXIT_BAKE_FAILED, EXIT_OK, EXIT_USAGE, _CommandError, _exit_code,
-               _not_the_input, _open, _scene, _temporary_beside, _writable_file)
+from . import (EXIT_BAKE_FAILED, EXIT_OK, EXIT_USAGE, _bake_settings, _CommandError,
+               _exit_code, _not_the_input, _open, _scene, _temporary_beside, _writable_file)
 
 
 def _writable_folder(path: str) -> None:
@@ -16,23 +17,16 @@ def _writable_folder(path: str) -> None:
         raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
 
 
-def _settings(args):
+def _settings(args, scene):
+    """What to evaluate: the bake of the scene's settings changed by the options given (as
+    `bake` makes it), its max bounces those of the ground truth (--bounces)."""
     from ..bake.core.errors import BakeError
     from ..bake.evaluation.evaluate import EvaluateSettings
-    from ..bake.core.matching import MatchLimits
-    from ..bake.core.settings import BakeSettings
 
+    bake = dataclasses.replace(_bake_settings(args, scene), max_bounces=args.bounces)
     try:
         return EvaluateSettings(
-            bake=BakeSettings(sun_name=args.sun, engine=args.engine.upper(),
-                              resolution=args.resolution, mode=args.mode,
-                              limits=MatchLimits(args.distance, args.direction, args.color,
-                                                 args.depth),
-                              max_bounces=args.bounces,
-                              bounce_threshold=args.bounce_threshold,
-                              light_model=args.light_model.upper(),
-                              error_target=args.error_target, light_budget=args.budget),
-            bounces=args.bounces,
+            bake=bake.validated(), bounces=args.bounces,
             image_px=args.size, truth_samples=args.samples, light_samples=args.samples,
             eevee=not args.no_eevee, eevee_samples=args.eevee_samples,
             eevee_max_lights=args.eevee_max_lights,
@@ -89,7 +83,8 @@ def evaluate_command(args, open_file: bool) -> int:
         _not_the_input(args.json, bpy.data.filepath, "--json", "name another file for the "
                        "figures")
         _writable_file(args.json, "--json")
-    settings = _settings(args)
+    scene = _scene(args)
+    settings = _settings(args, scene)
     images = os.path.abspath(args.images) if args.images else None
     if images:
         if os.path.exists(images) and not os.path.isdir(images):
@@ -97,7 +92,6 @@ def evaluate_command(args, open_file: bool) -> int:
         _writable_folder(images)
         os.makedirs(images, exist_ok=True)
 
-    scene = _scene(args)
     view_layer = bpy.context.view_layer if scene == bpy.context.scene else scene.view_layers[0]
     try:
         with bpy.context.temp_override(scene=scene, view_layer=view_layer):

@@ -68,7 +68,9 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
     _finite_figures(data["truth"]["noise"])
     assert len(data["truth"]["seconds"]) == 2
     baked, texel = data["baked"], data["per_texel"]
-    assert baked["mode"] == "thesis" and texel["mode"] == "texel"
+    # The bake evaluated is the scene's, as Bake makes it (the panel's default: adaptive).
+    assert baked["mode"] == baked_cornell.indirect_spotlights.mode == "adaptive"
+    assert texel["mode"] == "texel"
     assert (baked["resolution"], texel["resolution"]) == (32, 64)
     assert 5 <= baked["lights"] < texel["lights"] == texel["texels"]
     for result in (baked["cycles"], texel["cycles"], baked["eevee"]):
@@ -104,6 +106,28 @@ def test_evaluate_writes_figures_and_pictures_and_leaves_the_scene(baked_cornell
         width, height = picture.size
         assert height == 27 and width in (48, 3 * 48 + 8), (name, picture.size)
         bpy.data.images.remove(picture)
+
+
+def test_evaluate_bakes_the_scenes_settings_changed_by_the_options_given(addon):
+    """What `evaluate` measures is the bake `bake` and the panel make, not a fixed one."""
+    from indirect_spotlights.cli import evaluate as evaluate_cli
+
+    scene = cornell_box.build()
+    stored = scene.indirect_spotlights
+    stored.resolution, stored.mode, stored.light_model, stored.light_budget = 96, "thesis", \
+        "AREA", 40
+    stored.distance_m = 0.5
+    parse = cli.build_parser().parse_args
+    plain = evaluate_cli._settings(parse(["evaluate", "--json", "x.json"]), scene).bake
+    assert (plain.resolution, plain.mode, plain.light_model, plain.light_budget) == \
+        (96, "thesis", "AREA", 40)
+    assert plain.limits.distance_m == pytest.approx(0.5) and plain.max_bounces == 1
+    given = evaluate_cli._settings(parse(
+        ["evaluate", "--json", "x.json", "--resolution", "64", "--mode", "adaptive",
+         "--lights-for", "game", "--distance", "2", "--bounces", "2"]), scene).bake
+    assert (given.resolution, given.mode, given.light_model, given.light_budget) == \
+        (64, "adaptive", "SPOT", 40)
+    assert given.limits.distance_m == pytest.approx(2.0) and given.max_bounces == 2
 
 
 def test_evaluate_refuses_bad_input_in_one_line(addon, tmp_path, capsys):
