@@ -21,7 +21,7 @@ the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differ
 Run: .venv/bin/python benchmarks/level_suite.py [--scenes nave,storeys] [--methods
         thesis,spots,area,texel (also spots-on, area-on: adaptive with shadows On; draft,
         thesis-draft: Live's drafts now and before)] [--resolution 128] [--size 64] [--samples 1024]
-        [--light-samples 128] [--append]
+        [--light-samples 128] [--append] [--receivers 1024]
 """
 
 from __future__ import annotations
@@ -217,7 +217,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--append", action="store_true",
                         help="keep the rows of other scenes and methods in --out/results.json")
     parser.add_argument("--out", default=os.path.join(ROOT, "out", "levels"))
+    parser.add_argument("--receivers", type=int, default=estimate.RECEIVERS,
+                        help="landing receivers that steer the adaptive splits (an experiment: "
+                             f"the bake's are {estimate.RECEIVERS})")
     args = parser.parse_args(argv)
+    estimate.RECEIVERS = args.receivers
     unknown = (set(args.scenes) - set(SCENES)) | (set(args.methods) - set(METHODS))
     if unknown:
         parser.error(f"unknown scene or method {', '.join(sorted(unknown))}")

@@ -116,21 +116,31 @@ class Landing:
         return len(self.positions_m)
 
 
+def key_order(positions_m: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """(n,) int64: the texels (n, 3) m in position_hash `key` (n,) order, positions breaking
+    the ties (keys can collide on a regular grid)."""
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    return np.lexsort((positions_m[:, 2], positions_m[:, 1], positions_m[:, 0], key))
+
+
 def landing_rays(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
-                 key: np.ndarray, count: int, seed: int,
-                 lift_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 key: np.ndarray, count: int, seed: int, lift_m: float = 0.0,
+                 order: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`count` rays (origins (count, 3) m, unit directions (count, 3), the texel of each
     (count,) int64) distributed as the
     light the texels reflect: texels in proportion to their flux (stratified along the texels
     in key order, so a shuffled RSM gives the same rays), directions cosine-weighted about
     their normals. flux_w : (n,) W (channel sum); key : (n,) position_hash; lift_m : origins
-    start this far off their texel along its normal."""
+    start this far off their texel along its normal; order : key_order(positions_m, key),
+    where the caller has it already (a sort of every texel: rays cast in several rounds
+    sort once)."""
     flux_w = np.asarray(flux_w, dtype=np.float64)
     if len(flux_w) == 0 or not flux_w.sum() > 0.0 or count < 1:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
     positions_m = np.asarray(positions_m, dtype=np.float64)
-    # Keys can collide on a regular grid: positions break the ties.
-    order = np.lexsort((positions_m[:, 2], positions_m[:, 1], positions_m[:, 0], key))
+    if order is None:
+        order = key_order(positions_m, key)
     cumulative = np.cumsum(flux_w[order])
     rng = np.random.default_rng(seed)
     targets = (np.arange(count) + rng.random(count)) / count * cumulative[-1]

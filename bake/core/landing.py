@@ -59,13 +59,15 @@ def landing_receivers(surfaces: RayCaster, positions_m: np.ndarray,
     normals = np.asarray(normals, dtype=np.float64)
     scalar_flux_w = np.asarray(flux_w, dtype=np.float64).sum(axis=1)
     key = estimate.position_hash(positions_m - origin_m)
+    order = estimate.key_order(positions_m, key)
     found_m, found_n, found_source = [], [], []
     cast, landed, rays = 0, 0, count
     lift_m = ray_offset_m(positions_m)
     while landed < count and cast < MAX_RAYS:
         rays = min(rays, MAX_RAYS - cast)
         origins, directions, sources = estimate.landing_rays(
-            positions_m, normals, scalar_flux_w, key, rays, seed + cast, lift_m=lift_m)
+            positions_m, normals, scalar_flux_w, key, rays, seed + cast, lift_m=lift_m,
+            order=order)
         if len(origins) == 0:
             break
         hit, locations, hit_normals = surfaces.cast(origins, directions, distance_m)

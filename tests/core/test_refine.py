@@ -121,6 +121,11 @@ def test_landing_rays_follow_the_flux_and_the_cosine_and_ignore_texel_order():
     np.testing.assert_array_equal(moved[0], origins)
     np.testing.assert_array_equal(moved[1], directions)
     np.testing.assert_array_equal(shuffle[moved[2]], picked)
+    # The order sorted once by the caller gives the same rays (landing_receivers' rounds).
+    sorted_once = estimate.landing_rays(p, n, scalar, key, 20000, seed=3, lift_m=1e-3,
+                                        order=estimate.key_order(p, key))
+    for given, found in zip(sorted_once, (origins, directions, picked)):
+        np.testing.assert_array_equal(given, found)
 
 
 def test_irradiance_on_axis_by_hand():
