@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 DRAFT_LIGHTS = 128
-"""At most this many lights in a draft (before return lights), whatever the level's size."""
+"""At most this many lights in a draft of one sun, whatever the level's size."""
 
 CUBE_GROWTH = math.sqrt(2.0)
 """A cube edge that leaves more than the draft's lights is grown by this factor until it
