@@ -7,9 +7,9 @@ DRAFT_LIGHTS lights, whatever the level's size, and finds them in one pass over 
 (a sort of integer keys) instead of a loop over clusters.
 
 The cubes are fixed in the level's frame (the RSM's render origin, which the level's bounds
-set), not in the sun's view: while the sun turns, a lit patch keeps its cube, so the draft's
-lights hold still where the light does and only their power and colour follow the sun.
-Each light then stands on its cluster's texel nearest the cluster's mean (solve, as the
+set), not in the sun's view: a turn of the sun changes which texels a cube holds, not where
+the cubes are. The texels themselves are samples of the sun's view and move with it, so the
+lights still move a little from draft to draft (docs/performance.md, "Live"). Each light then stands on its cluster's texel nearest the cluster's mean (solve, as the
 adaptive mode's do), not at the mean, which a cube can put inside a wall.
 """
 

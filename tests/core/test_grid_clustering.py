@@ -73,7 +73,7 @@ def test_a_level_of_more_cubes_than_integer_keys_hold():
 
 def test_a_turned_sun_that_lights_part_of_the_floor_keeps_its_cubes():
     """Texels the sun still lights keep the groups they had: the grid is the level's, not
-    the sun's view's, so a draft's lights hold still where the light does."""
+    the sun's view's."""
     (positions, normals, _, _), _ = _floor_and_wall()
     all_labels = grid_labels(positions, normals, cube_m=1.0, max_lights=10_000)
     lit = positions[:, 0] + 0.3 * positions[:, 1] < 14.0  # a shadow's edge moved in
