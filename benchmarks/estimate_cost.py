@@ -20,6 +20,7 @@ import bpy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
+from indirect_spotlights.bake.core import estimate  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 
 import accuracy_sweep  # noqa: E402
@@ -33,12 +34,17 @@ SCENES = ("cornell", "interior", "outdoor", "samurai", "12 m level")
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--resolution", type=int, default=256)
+    parser.add_argument("--reference-samples", type=int, default=estimate.REFERENCE_SAMPLES)
     args = parser.parse_args(argv)
+    # The default is bound when the function is defined: set it there.
+    defaults = list(estimate.reference_irradiance.__defaults__)
+    defaults[0] = args.reference_samples
+    estimate.reference_irradiance.__defaults__ = tuple(defaults)
     indirect_spotlights.register()
-    print(f"bpy {bpy.app.version_string}, RSM {args.resolution}, load average "
-          f"{os.getloadavg()[0]:.2f}")
-    print("| scene | method | lights | self-estimate s | whole bake s | share |\n"
-          "|---|---|---|---|---|---|")
+    print(f"bpy {bpy.app.version_string}, RSM {args.resolution}, reference samples "
+          f"{args.reference_samples}, load average {os.getloadavg()[0]:.2f}")
+    print("| scene | method | lights | self-estimate s | whole bake s | share | estimated |\n"
+          "|---|---|---|---|---|---|---|")
     for name in SCENES:
         if name == "12 m level":
             build_block_level()
@@ -50,7 +56,7 @@ def main(argv: list[str]) -> int:
             best = min(reports, key=lambda report: report.seconds["total"])
             estimate_s, total_s = best.seconds["estimate"], best.seconds["total"]
             print(f"| {name} | {label} | {best.lights} | {estimate_s:.2f} | {total_s:.2f} | "
-                  f"{estimate_s / total_s:.0%} |", flush=True)
+                  f"{estimate_s / total_s:.0%} | {best.estimated_error:.1%} |", flush=True)
     return 0
 
 

@@ -9,7 +9,9 @@ DRAFT_LIGHTS lights, whatever the level's size, and finds them in one pass over 
 The cubes are fixed in the level's frame (the RSM's render origin, which the level's bounds
 set), not in the sun's view: a turn of the sun changes which texels a cube holds, not where
 the cubes are. The texels themselves are samples of the sun's view and move with it, so the
-lights still move a little from draft to draft (docs/performance.md, "Live"). Each light then stands on its cluster's texel nearest the cluster's mean (solve, as the
+lights still move a little from draft to draft (docs/performance.md, "Live").
+
+Each light then stands on its cluster's texel nearest the cluster's mean (solve, as the
 adaptive mode's do), not at the mean, which a cube can put inside a wall.
 """
 
@@ -31,7 +33,6 @@ GRID_PHASE = 0.381966
 """The cubes' corners sit this fraction of an edge off the render origin (1 - 1/golden
 ratio): levels put floors and walls on whole and half metres, and a surface lying on a
 cube's face would split into two rows of lights along float rounding."""
-
 
 LAYER_FRACTION = 0.5
 """Along the way a texel faces, its cube is cut into layers of this fraction of an edge, so
