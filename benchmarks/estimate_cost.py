@@ -36,10 +36,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--resolution", type=int, default=256)
     parser.add_argument("--reference-samples", type=int, default=estimate.REFERENCE_SAMPLES)
     args = parser.parse_args(argv)
-    # The default is bound when the function is defined: set it there.
-    defaults = list(estimate.reference_irradiance.__defaults__)
-    defaults[0] = args.reference_samples
-    estimate.reference_irradiance.__defaults__ = tuple(defaults)
+    estimate.REFERENCE_SAMPLES = args.reference_samples
     indirect_spotlights.register()
     print(f"bpy {bpy.app.version_string}, RSM {args.resolution}, reference samples "
           f"{args.reference_samples}, load average {os.getloadavg()[0]:.2f}")

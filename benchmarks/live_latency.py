@@ -19,6 +19,7 @@ Run: .venv/bin/python benchmarks/live_latency.py [--turns 20] [--resolutions 64,
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
@@ -102,6 +103,18 @@ def measure(scene_name: str, resolution: int, count: int, load: str, repeat: int
           + f" | {1e3 * rest:.0f} |", flush=True)
 
 
+@contextlib.contextmanager
+def drafts_clustered_by(mode: str):
+    """Within the block Live's drafts cluster in `mode` ("draft": as they ship; "thesis": as
+    before the grid), everything else about them as it is."""
+    shipped = live._draft_settings
+    live._draft_settings = lambda settings: dataclasses.replace(shipped(settings), mode=mode)
+    try:
+        yield
+    finally:
+        live._draft_settings = shipped
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--turns", type=int, default=20)
@@ -110,10 +123,6 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--scenes", default="cornell,level")
     parser.add_argument("--draft-mode", choices=("draft", "thesis"), default="draft")
     args = parser.parse_args(argv)
-    if args.draft_mode != "draft":
-        drafts = live._draft_settings
-        live._draft_settings = lambda settings: dataclasses.replace(
-            drafts(settings), mode=args.draft_mode)
     indirect_spotlights.register()
     live.QUIET_S = math.inf  # drafts only: the final bake is as any bake's
     resolutions = [int(value) for value in args.resolutions.split(",")]
@@ -123,17 +132,18 @@ def main(argv: list[str]) -> int:
     print("|---|---|---|---|---|---|---|---|---|")
     scenes = {"cornell": ("Cornell box", cornell_box.build), "level": ("12 m level", build_level),
               "monastery": ("monastery", lambda: accuracy_sweep.build("samurai"))}
-    for scene_name, build in (scenes[name] for name in args.scenes.split(",")):
-        for busy in (0, 1):
-            build()
-            bpy.context.scene.indirect_spotlights.resolution = max(resolutions)
-            for resolution in resolutions:
-                if busy:
-                    with busy_cores(1, 600.0):
-                        measure(scene_name, resolution, args.turns, "1 core busy",
-                                args.repeat)
-                else:
-                    measure(scene_name, resolution, args.turns, "idle", args.repeat)
+    with drafts_clustered_by(args.draft_mode):
+        for scene_name, build in (scenes[name] for name in args.scenes.split(",")):
+            for busy in (0, 1):
+                build()
+                bpy.context.scene.indirect_spotlights.resolution = max(resolutions)
+                for resolution in resolutions:
+                    if busy:
+                        with busy_cores(1, 600.0):
+                            measure(scene_name, resolution, args.turns, "1 core busy",
+                                    args.repeat)
+                    else:
+                        measure(scene_name, resolution, args.turns, "idle", args.repeat)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     indirect_spotlights.unregister()
     return 0

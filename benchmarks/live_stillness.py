@@ -12,7 +12,6 @@ Run: .venv/bin/python benchmarks/live_stillness.py [--turns 10]
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import os
 import sys
@@ -56,15 +55,12 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     indirect_spotlights.register()
     live.QUIET_S = math.inf  # drafts only
-    grid = live._draft_settings
     print("| drafts | lights | median move m | 90th percentile m |\n|---|---|---|---|")
     for label, mode in (("grid (today)", "draft"), ("thesis (before)", "thesis")):
-        live._draft_settings = lambda settings, mode=mode: dataclasses.replace(
-            grid(settings), mode=mode)
         live_latency.build_level()
-        median_m, high_m = np.median(moves_m(args.turns), axis=0)
+        with live_latency.drafts_clustered_by(mode):
+            median_m, high_m = np.median(moves_m(args.turns), axis=0)
         print(f"| {label} | {len(_positions())} | {median_m:.2f} | {high_m:.2f} |", flush=True)
-    live._draft_settings = grid
     indirect_spotlights.unregister()
     return 0
 

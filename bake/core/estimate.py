@@ -248,12 +248,12 @@ def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
 
 
 def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_size_m,
-                         samples: int = REFERENCE_SAMPLES,
+                         samples: int | None = None,
                          reference: str = LAMBERTIAN) -> np.ndarray:
     """One light per texel of model `reference` (_reference_rows): irradiance at the
-    receivers (m,) W/m², from at most `samples` hash-chosen texels carrying the whole flux.
-    flux_w : (n,) W."""
-    chosen = np.argsort(key, kind="stable")[:samples]
+    receivers (m,) W/m², from at most `samples` (None: REFERENCE_SAMPLES) hash-chosen texels
+    carrying the whole flux. flux_w : (n,) W."""
+    chosen = np.argsort(key, kind="stable")[:REFERENCE_SAMPLES if samples is None else samples]
     scale = flux_w.sum() / max(flux_w[chosen].sum(), 1e-300)
     rows_m, rows_lambertian = _reference_rows(positions_m[chosen], normals[chosen], texel_size_m,
                                         reference)

@@ -23,6 +23,7 @@ from . import estimate, light_models
 from .area_lights import area_placement
 from .clustering import AggregateLights
 from .decisions import Decision
+from .grid_clustering import facing
 
 INITIAL_CLUSTERS = 6
 """Clusters an adaptive run starts from: one per dominant normal axis and sign."""
@@ -192,9 +193,7 @@ def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
     less than INITIAL_CLUSTERS."""
     if budget < INITIAL_CLUSTERS:
         return np.zeros(len(normals), dtype=np.int64)
-    axis = np.argmax(np.abs(normals), axis=1)
-    bucket = 2 * axis + (normals[np.arange(len(normals)), axis] < 0.0)
-    used, labels = np.unique(bucket, return_inverse=True)
+    used, labels = np.unique(facing(normals), return_inverse=True)
     return labels.astype(np.int64)
 
 
