@@ -20,7 +20,6 @@ import bpy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
-from indirect_spotlights.bake.core import estimate  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 
 import accuracy_sweep  # noqa: E402
@@ -34,12 +33,10 @@ SCENES = ("cornell", "interior", "outdoor", "samurai", "12 m level")
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--resolution", type=int, default=256)
-    parser.add_argument("--reference-samples", type=int, default=estimate.REFERENCE_SAMPLES)
     args = parser.parse_args(argv)
-    estimate.REFERENCE_SAMPLES = args.reference_samples
     indirect_spotlights.register()
-    print(f"bpy {bpy.app.version_string}, RSM {args.resolution}, reference samples "
-          f"{args.reference_samples}, load average {os.getloadavg()[0]:.2f}")
+    print(f"bpy {bpy.app.version_string}, RSM {args.resolution}, "
+          f"load average {os.getloadavg()[0]:.2f}")
     print("| scene | method | lights | self-estimate s | whole bake s | share | estimated |\n"
           "|---|---|---|---|---|---|---|")
     for name in SCENES:

@@ -17,8 +17,10 @@ its light's irradiance at every receiver minus its texels' (a hash-chosen sample
 SAMPLES_PER_CLUSTER texels carrying the cluster's flux); the estimated error is
     sum_r |sum_c diff_c(r)| / sum_r E_reference(r),
 the relative L1 of the whole bake at the receivers, comparable with the harness's figure
-without its shadows. Everything depends on the texels as a set (hash order, not input order),
-so shuffling the RSM changes it only by float rounding.
+without its shadows. The reported (held-out) figure counts every texel within NEAR_TEXELS of
+a receiver and samples each cluster's texels beyond, and sums its reference from the same
+texels (held_out.py). Everything depends on the texels as a set (hash order, not input
+order), so shuffling the RSM changes it only by float rounding.
 
 Figures (the estimate against renders, other receiver weightings): docs/adaptive.md,
 "The self-estimate".
@@ -62,7 +64,19 @@ def _reference_rows(positions_m, normals, texel_size_m: float, reference: str):
 
 
 SAMPLES_PER_CLUSTER = 64
+"""Texels that stand for a cluster while the adaptive splits are steered."""
 REFERENCE_SAMPLES = 16384
+"""Texels that carry the steering reference (the error an error target stops at)."""
+NEAR_TEXELS = 8.0
+"""In the reported estimate, every texel within this many texel edges of a receiver is
+counted with its own light (held_out.py). Near a receiver a light per texel changes as 1 / d²,
+and a few scaled samples there are noise; farther it is smooth."""
+FAR_SHARE = 1.0 / 32.0
+HELD_OUT_SAMPLES = 16
+"""Beyond NEAR_TEXELS a cluster's texels are its first max(HELD_OUT_SAMPLES, FAR_SHARE x its
+texel count) in key order (all, if it has fewer), scaled to their flux. Against every texel
+counted, on seven levels at RSM 128 and 256 and three modes, the figure is within 0.7 points
+(docs/adaptive.md, "The self-estimate")."""
 _CHUNK_ELEMENTS = 16_384
 """Rows x receivers per kernel step. The kernel is bound by memory traffic: its four work
 arrays (128 kB each at this size, allocated once per call) stay in the CPU's caches. Chunks of
@@ -262,15 +276,18 @@ def reference_irradiance(positions_m, normals, flux_w, key, rx_m, rx_n, texel_si
                       group=np.zeros(len(chosen), dtype=np.int64))[0]
 
 
-def samples(members: np.ndarray, starts: np.ndarray, flux_w: np.ndarray):
+def samples(members: np.ndarray, starts: np.ndarray, flux_w: np.ndarray,
+            per_cluster=None):
     """The texels that stand for each cluster: (sampled members (s,), their group (s,)
     ascending, scale (k,) = cluster flux / sampled flux, cluster flux (k,) W): the first
-    SAMPLES_PER_CLUSTER of each group. members, starts as in cluster_differences."""
+    per_cluster (an int or (k,) ints; None: SAMPLES_PER_CLUSTER) of each group. members,
+    starts as in cluster_differences."""
     k = len(starts)
     counts = np.diff(np.append(starts, len(members)))
     group = np.repeat(np.arange(k), counts)
     within = np.arange(len(members)) - np.repeat(starts, counts)
-    sampled = within < SAMPLES_PER_CLUSTER
+    limit = SAMPLES_PER_CLUSTER if per_cluster is None else per_cluster
+    sampled = within < (np.repeat(limit, counts) if np.ndim(limit) else limit)
     s_members, s_group = members[sampled], group[sampled]
     cluster_flux = np.bincount(group, weights=flux_w[members], minlength=k)
     sample_flux = np.bincount(s_group, weights=flux_w[s_members], minlength=k)

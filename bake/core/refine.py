@@ -19,7 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
-from . import estimate, light_models
+from . import estimate, held_out, light_models
 from .area_lights import area_placement
 from .clustering import AggregateLights
 from .decisions import Decision
@@ -494,36 +494,37 @@ class _Anchoring(_Texels):
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
                     texel_size_m: float, model: str = "SPOT", landing=None,
                     area=None) -> float:
-    """Estimated error (fraction) of emitted lights against one Lambertian light per texel,
-    at the held-out receivers (not those that steered the adaptive splits): landing receivers of
-    seed estimate.HELD_OUT_SEED if given, else texels.
+    """Estimated error (fraction) of emitted lights against one Lambertian light per texel
+    (held_out.held_out_error), at the held-out receivers (not those that steered the adaptive
+    splits): landing receivers of seed estimate.HELD_OUT_SEED if given, else texels.
 
     lights : the bake's lights over these texels (labels index them), positions where the
     light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
-    subset of them is compared with its share of the reference. area : the area lights'
-    rectangles as emitted (solve.AreaShape, one per light) or None: then each area light is
-    one softened point.
+    subset of them is compared with their own texels. area : the area lights' rectangles as
+    emitted (solve.AreaShape, one per light) or None: then each area light is one softened
+    point.
     """
     if lights.count == 0:
         return 0.0
     texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, held_out=True,
                      landing=landing)
-    labels = lights.labels
     ids = None
-    share = 1.0
     if lights.count > _ESTIMATE_MAX_CLUSTERS:
-        members, starts, found = texels.groups(labels)
+        members, starts, found = texels.groups(lights.labels)
         pick = np.argsort(texels.key[members[starts]], kind="stable")[:_ESTIMATE_MAX_CLUSTERS]
         ids = found[pick]
-        share = float(lights.flux_w[ids].sum() / max(lights.flux_w.sum(), 1e-300))
-    members, starts, found = texels.groups(labels, ids)
+    members, starts, found = texels.groups(lights.labels, ids)
     rectangles = None
     if model == "AREA" and area is not None and len(area.sides_m) == lights.count:
         rectangles = (area.clearance_m[found], area.edges[found], area.sides_m[found])
-    diffs = texels.cluster_differences(members, starts, lights.positions_m[found],
-                                       lights.directions[found], lights.area_m2[found], model,
-                                       rectangles)
-    return estimate.relative_error(diffs.sum(axis=0), texels.reference * share)
+    light_m, direction = lights.positions_m[found], lights.directions[found]
+    visibility = texels.visibility(members, starts, light_m, direction, lights.area_m2[found],
+                                   model)
+    flux = np.add.reduceat(texels.scalar_flux_w[members], starts)
+    return held_out.held_out_error(
+        members, starts, light_m, direction, flux if visibility is None else flux * visibility,
+        texels.positions_m, texels.normals, texels.scalar_flux_w, texels.rx_m, texels.rx_n,
+        model, lights.area_m2[found], texels.texel_size_m, rectangles)
 
 
 def budget_decision(report) -> Decision:
