@@ -75,8 +75,9 @@ FAR_SHARE = 1.0 / 32.0
 HELD_OUT_SAMPLES = 16
 """Beyond NEAR_TEXELS a cluster's texels are its first max(HELD_OUT_SAMPLES, FAR_SHARE x its
 texel count) in key order (all, if it has fewer), scaled to their flux. Against every texel
-counted, on seven levels at RSM 128 and 256 and three modes, the figure is within 0.7 points
-(docs/adaptive.md, "The self-estimate")."""
+counted, on seven levels at RSM 128 and 256 and three modes, the figure is within 1.1 points;
+the first 64 texels of each cluster with a 16,384-texel reference were up to 3.2 points off
+(docs/adaptive.md, "How the estimate samples the texels")."""
 _CHUNK_ELEMENTS = 16_384
 """Rows x receivers per kernel step. The kernel is bound by memory traffic: its four work
 arrays (128 kB each at this size, allocated once per call) stay in the CPU's caches. Chunks of
