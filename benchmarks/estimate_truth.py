@@ -10,7 +10,7 @@ shows (estimate.shown_range) and whether the measured error lies in it.
 Run:  PYTHONPATH=... python benchmarks/estimate_truth.py [--scenes cornell,interior,...]
         [--resolution 64] [--size 64] [--samples 128]
 Scenes: cornell, interior, outdoor, samurai (benchmarks/accuracy_sweep.py), cloister, hall
-(benchmarks/occluded_levels.py).
+(benchmarks/occluded_levels.py), nave, storeys (benchmarks/enclosed_levels.py).
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
 
 import accuracy_sweep  # noqa: E402
+import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
 
 MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
@@ -40,8 +41,10 @@ MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
 
 
 def build(name: str) -> None:
-    if name in ("cloister", "hall"):
-        getattr(occluded_levels, f"build_{name}")()
+    if name in occluded_levels.BUILDERS:
+        occluded_levels.build(name)
+    elif name in enclosed_levels.BUILDERS:
+        enclosed_levels.build(name)
     else:
         accuracy_sweep.build(name)
 
