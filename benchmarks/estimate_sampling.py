@@ -35,6 +35,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 
 import estimate_truth  # noqa: E402
 from block_level import build_block_level  # noqa: E402
+from recording import Recorder  # noqa: E402
 
 METHODS = {"thesis": dict(mode="thesis"), "adaptive spots": dict(mode="adaptive"),
            "adaptive area": dict(mode="adaptive", light_model="AREA")}
@@ -82,14 +83,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--resolutions", default="128,256")
     args = parser.parse_args(argv)
     indirect_spotlights.register()
-    calls = []
-    shown = refine.estimated_error
-
-    def recorded(*call_args, **call_kwargs):
-        calls.append((call_args, call_kwargs))
-        return shown(*call_args, **call_kwargs)
-
-    refine.estimated_error = recorded
+    recorder = Recorder(refine.estimated_error)
+    refine.estimated_error = recorder
     print(f"bpy {bpy.app.version_string}, load average {os.getloadavg()[0]:.2f}")
     print("| scene | RSM | method | lights | shown | every texel | before | shown s | "
           "every texel s | before s |\n|---|---|---|---|---|---|---|---|---|---|")
@@ -98,11 +93,9 @@ def main(argv: list[str]) -> int:
         for resolution in (int(value) for value in args.resolutions.split(",")):
             for label, options in METHODS.items():
                 pipeline.bake(bpy.context, BakeSettings(resolution=resolution, **options))
-                call_args, call_kwargs = calls[-1]
-                refine.estimated_error = shown
+                call_args, call_kwargs = recorder.last
                 figures = [timed(function, *call_args, **call_kwargs)
-                           for function in (shown, every_texel, before)]
-                refine.estimated_error = recorded
+                           for function in (recorder.function, every_texel, before)]
                 print(f"| {name} | {resolution} | {label} | {call_args[0].count} | "
                       + " | ".join(f"{value:.1%}" for value, _ in figures) + " | "
                       + " | ".join(f"{seconds:.3f}" for _, seconds in figures) + " |",

@@ -34,6 +34,7 @@ from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
 import accuracy_sweep  # noqa: E402
 import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
+from recording import Recorder  # noqa: E402
 
 MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
          "adaptive spot": {"mode": "adaptive"},
@@ -49,22 +50,11 @@ def build(name: str) -> None:
         accuracy_sweep.build(name)
 
 
-class _Recorder:
-    """Wraps refine.estimated_error: keeps the arguments of its last call."""
-
-    def __init__(self):
-        self.original = refine.estimated_error
-        self.calls = []
-
-    def __call__(self, *args, **kwargs):
-        self.calls.append((args, kwargs))
-        return self.original(*args, **kwargs)
-
-    def point(self) -> float:
-        """The last bake's estimate with its area lights as one softened point each (one sun
-        in every scene here). The pipeline passes the rectangles as the ninth argument."""
-        args, kwargs = self.calls[-1]
-        return self.original(*args[:8], **kwargs)
+def as_points(recorder: Recorder) -> float:
+    """The last bake's estimate with its area lights as one softened point each (one sun in
+    every scene here). The pipeline passes the rectangles as the ninth argument."""
+    args, kwargs = recorder.last
+    return recorder.function(*args[:8], **kwargs)
 
 
 def verdict(row: dict) -> str:
@@ -75,7 +65,7 @@ def verdict(row: dict) -> str:
     return "yes" if outside == 0.0 else "noise" if outside <= row["noise"] else "NO"
 
 
-def scene_rows(name: str, args, recorder: _Recorder) -> list[dict]:
+def scene_rows(name: str, args, recorder: Recorder) -> list[dict]:
     build(name)
     scene, layer = bpy.context.scene, bpy.context.view_layer
     settings = ev.EvaluateSettings(image_px=args.size, truth_samples=args.samples,
@@ -95,7 +85,7 @@ def scene_rows(name: str, args, recorder: _Recorder) -> list[dict]:
                 rows.append({"scene": name, "mode": mode, "lights": report.lights,
                              "measured": result.cycles.error.block_relative_l1,
                              "noise": truth.noise.block_relative_l1,
-                             "est": report.estimated_error, "point": recorder.point(),
+                             "est": report.estimated_error, "point": as_points(recorder),
                              "range": estimate.shown_range(report.estimated_error,
                                                            bake.light_model),
                              "estimate_s": report.seconds["estimate"],
@@ -122,7 +112,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--samples", type=int, default=128)
     args = parser.parse_args(argv)
     indirect_spotlights.register()
-    recorder = _Recorder()
+    recorder = Recorder(refine.estimated_error)
     refine.estimated_error = recorder
     print(f"RSM {args.resolution}, {args.size} px, {args.samples} samples, "
           f"load {os.getloadavg()[0]:.1f}; bpy {bpy.app.version_string}")

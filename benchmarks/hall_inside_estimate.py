@@ -27,6 +27,7 @@ from indirect_spotlights.bake.core import estimate, landing, refine  # noqa: E40
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 
 import occluded_levels  # noqa: E402
+from recording import Recorder  # noqa: E402
 
 MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
          "adaptive spots": {"mode": "adaptive"},
@@ -39,17 +40,6 @@ def inside(world_m: np.ndarray, floor_m: float) -> np.ndarray:
     """(n,) bool: points (n, 3) within the hall's walls, above floor_m and under the roof."""
     return ((np.abs(world_m[:, 0]) < HALF_X_M) & (np.abs(world_m[:, 1]) < HALF_Y_M)
             & (world_m[:, 2] > floor_m) & (world_m[:, 2] < HEIGHT_M))
-
-
-class _Recorder:
-    """Keeps the last call's arguments of a function it stands in for."""
-
-    def __init__(self, function):
-        self.function, self.last = function, None
-
-    def __call__(self, *args, **kwargs):
-        self.last = (args, kwargs)
-        return self.function(*args, **kwargs)
 
 
 def outside_share(args, origin_m, receivers: estimate.Landing) -> str:
@@ -69,7 +59,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--resolution", type=int, default=128)
     args = parser.parse_args(argv)
     indirect_spotlights.register()
-    estimated, cast = _Recorder(refine.estimated_error), _Recorder(landing.landing_receivers)
+    estimated, cast = Recorder(refine.estimated_error), Recorder(landing.landing_receivers)
     refine.estimated_error, landing.landing_receivers = estimated, cast
     occluded_levels.build_hall()
     print(f"bpy {bpy.app.version_string}, RSM {args.resolution}")

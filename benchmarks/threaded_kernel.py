@@ -29,6 +29,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 
 import accuracy_sweep  # noqa: E402
 from block_level import build_block_level  # noqa: E402
+from recording import Recorder  # noqa: E402
 
 ONE_THREAD = estimate.irradiance
 POOL = ThreadPoolExecutor(2)
@@ -52,24 +53,19 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--scenes", default="cornell,level")
     args = parser.parse_args(argv)
     indirect_spotlights.register()
-    captured = []
-    steps = refine.adaptive_label_steps
-
-    def recorded(*call_args, **call_kwargs):
-        captured.append((call_args, call_kwargs))
-        return steps(*call_args, **call_kwargs)
-
-    refine.adaptive_label_steps = recorded
+    recorder = Recorder(refine.adaptive_label_steps)
+    steps = recorder.function
+    refine.adaptive_label_steps = recorder
     print(f"bpy {bpy.app.version_string}, load average {os.getloadavg()[0]:.2f}")
     print("| level | light model | one thread s | two threads s | same labels |\n"
           "|---|---|---|---|---|")
     for name in args.scenes.split(","):
         build_block_level() if name == "level" else accuracy_sweep.build(name)
         for model in ("SPOT", "AREA"):
-            captured.clear()
+            recorder.calls.clear()
             pipeline.bake(bpy.context, BakeSettings(resolution=256, mode="adaptive",
                                                     light_model=model))
-            call_args, call_kwargs = captured[0]
+            call_args, call_kwargs = recorder.calls[0]
             seconds, labels = {ONE_THREAD: [], two_threads: []}, {}
             with threads.single_threaded_blas():
                 for _ in range(3):

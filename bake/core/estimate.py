@@ -379,6 +379,14 @@ def cluster_differences(members: np.ndarray, starts: np.ndarray, light_m: np.nda
                                           rx_m, rx_n, texel_size_m, reference))
 
 
+def cluster_of(members: np.ndarray, starts: np.ndarray, texel_count: int) -> np.ndarray:
+    """(texel_count,) int64: each texel's group, -1 for texels in none. members, starts :
+    texel indices grouped by cluster and where each group begins."""
+    index = np.full(texel_count, -1, dtype=np.int64)
+    index[members] = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(members))))
+    return index
+
+
 def cluster_visibility(landing: Landing, members: np.ndarray, starts: np.ndarray,
                        light_m: np.ndarray, texel_count: int) -> np.ndarray | None:
     """(k,) per cluster, the share of the receivers its texels' rays landed on that its light
@@ -389,10 +397,7 @@ def cluster_visibility(landing: Landing, members: np.ndarray, starts: np.ndarray
     if landing.visible is None:
         return None
     k = len(starts)
-    counts = np.diff(np.append(starts, len(members)))
-    cluster_of = np.full(texel_count, -1, dtype=np.int64)
-    cluster_of[members] = np.repeat(np.arange(k), counts)
-    owner = cluster_of[landing.sources]
+    owner = cluster_of(members, starts, texel_count)[landing.sources]
     used = owner >= 0
     if not used.any():
         return np.ones(k)

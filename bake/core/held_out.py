@@ -18,9 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import estimate, light_models
-from .spatial import CellIndex
-
-_OFFSETS = [(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)]
+from .spatial import NEIGHBOURS, CellIndex
 
 
 def near_pairs(positions_m: np.ndarray, receiver_m: np.ndarray,
@@ -30,12 +28,9 @@ def near_pairs(positions_m: np.ndarray, receiver_m: np.ndarray,
     if len(positions_m) == 0 or len(receiver_m) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     index = CellIndex(positions_m, radius_m)
-    rows, texels = [], []
-    for offset in _OFFSETS:
-        row, at = index.pairs_near(receiver_m, offset)
-        rows.append(row)
-        texels.append(index.order[at])
-    rows, texels = np.concatenate(rows), np.concatenate(texels)
+    found = [index.pairs_near(receiver_m, offset) for offset in NEIGHBOURS]
+    rows = np.concatenate([row for row, _ in found])
+    texels = index.order[np.concatenate([at for _, at in found])]
     apart = positions_m[texels] - receiver_m[rows]
     close = np.einsum("ij,ij->i", apart, apart) < radius_m ** 2
     return rows[close], texels[close]
@@ -58,9 +53,9 @@ def texel_side(members: np.ndarray, starts: np.ndarray, positions_m, normals, fl
                receiver_m, receiver_normal, texel_size_m: float) -> np.ndarray:
     """(k, m) W/m²: per cluster, its texels' irradiance at the receivers, each texel one
     Lambertian light: exact within NEAR_TEXELS of a receiver, a sample (HELD_OUT_SAMPLES)
-    scaled to the rest of the cluster's flux beyond. members, starts : texel indices grouped
-    by cluster, each group in ascending key order, and where each group begins; flux_w : (n,)
-    W per texel (channel sum)."""
+    scaled to the rest of the cluster's flux beyond. members, starts :
+    texel indices grouped by cluster, each group in ascending key order, and where each group
+    begins; flux_w : (n,) W per texel (channel sum)."""
     counts = np.diff(np.append(starts, len(members)))
     per_cluster = np.maximum(estimate.HELD_OUT_SAMPLES,
                              np.ceil(counts * estimate.FAR_SHARE).astype(np.int64))
@@ -69,11 +64,9 @@ def texel_side(members: np.ndarray, starts: np.ndarray, positions_m, normals, fl
     sums = estimate.texel_sums(s_members, s_group, positions_m, normals, flux_w, receiver_m,
                                receiver_normal, texel_size_m)
     side = scale[:, None] * sums
-    k, m, n = len(starts), len(receiver_m), len(positions_m)
-    cluster_of = np.full(n, -1, dtype=np.int64)
-    cluster_of[members] = np.repeat(np.arange(k), np.diff(np.append(starts, len(members))))
+    m, n = len(receiver_m), len(positions_m)
     rows, texels = near_pairs(positions_m, receiver_m, estimate.NEAR_TEXELS * texel_size_m)
-    cluster = cluster_of[texels]
+    cluster = estimate.cluster_of(members, starts, n)[texels]
     rows, texels, cluster = rows[cluster >= 0], texels[cluster >= 0], cluster[cluster >= 0]
     if len(rows) == 0:
         return side
@@ -99,16 +92,19 @@ def texel_side(members: np.ndarray, starts: np.ndarray, positions_m, normals, fl
     return side
 
 
-def held_out_error(members, starts, light_m, direction, light_flux_w, positions_m, normals,
-                   flux_w, receiver_m, receiver_normal, model: str, area_m2,
-                   texel_size_m: float, rectangles=None) -> float:
+def held_out_error(members, starts, light_m, direction, positions_m, normals, flux_w,
+                   receiver_m, receiver_normal, model: str, area_m2, texel_size_m: float,
+                   visibility: np.ndarray | None = None, rectangles=None) -> float:
     """Estimated error (fraction): sum_r |sum_c light_c - texels_c| / sum_r sum_c texels_c
     at the receivers (m, 3), texels_c from texel_side. light_m, direction : (k, 3) each
-    cluster's light on its surface and its axis; light_flux_w : (k,) W the flux it emits
-    (its texels', dimmed by estimate.cluster_visibility); area_m2 : (k,); rectangles as in
-    estimate.light_irradiance; the rest as texel_side."""
+    cluster's light on its surface and its axis; area_m2 : (k,); visibility : (k,) the share
+    of each light's flux that gets out (estimate.cluster_visibility), None for all of it;
+    rectangles as in estimate.light_irradiance; the rest as texel_side."""
     side = texel_side(members, starts, positions_m, normals, flux_w, receiver_m,
                       receiver_normal, texel_size_m)
-    light = estimate.light_irradiance(light_m, direction, light_flux_w, model, area_m2,
+    light_flux = np.add.reduceat(flux_w[members], starts)
+    if visibility is not None:
+        light_flux = light_flux * visibility
+    light = estimate.light_irradiance(light_m, direction, light_flux, model, area_m2,
                                       texel_size_m, receiver_m, receiver_normal, rectangles)
     return estimate.relative_error((light - side).sum(axis=0), side.sum(axis=0))

@@ -18,7 +18,7 @@ import numpy as np
 
 from .estimate import position_hash
 from .matching import MatchLimits
-from .spatial import CellIndex
+from .spatial import NEIGHBOURS, CellIndex
 
 
 MAX_SEEDS = 262144
@@ -161,10 +161,6 @@ def claimed_texels(positions_m: np.ndarray, normals: np.ndarray, sources: Source
     return claimed
 
 
-_NEIGHBOURS = np.stack(np.meshgrid(*[(-1, 0, 1)] * 3, indexing="ij"), -1).reshape(-1, 3)
-"""The 27 cell offsets of a cell and its neighbours."""
-
-
 @dataclass(frozen=True)
 class _Rivals:
     """The previous bake's seeds, for claimed_texels: seeds_m (s, 3) m of sources
@@ -187,7 +183,7 @@ class _Rivals:
             return best_source
         best_distance2 = np.full(len(points_m), np.inf)
         index = CellIndex(self.seeds_m[seeds], cell_m)
-        for offset in _NEIGHBOURS:
+        for offset in NEIGHBOURS:
             point, nearby = index.pairs_near(points_m, offset)
             if len(point) == 0:
                 continue

@@ -518,13 +518,11 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
     if model == "AREA" and area is not None and len(area.sides_m) == lights.count:
         rectangles = (area.clearance_m[found], area.edges[found], area.sides_m[found])
     light_m, direction = lights.positions_m[found], lights.directions[found]
-    visibility = texels.visibility(members, starts, light_m, direction, lights.area_m2[found],
-                                   model)
-    flux = np.add.reduceat(texels.scalar_flux_w[members], starts)
+    area_m2 = lights.area_m2[found]
     return held_out.held_out_error(
-        members, starts, light_m, direction, flux if visibility is None else flux * visibility,
-        texels.positions_m, texels.normals, texels.scalar_flux_w, texels.rx_m, texels.rx_n,
-        model, lights.area_m2[found], texels.texel_size_m, rectangles)
+        members, starts, light_m, direction, texels.positions_m, texels.normals,
+        texels.scalar_flux_w, texels.rx_m, texels.rx_n, model, area_m2, texels.texel_size_m,
+        texels.visibility(members, starts, light_m, direction, area_m2, model), rectangles)
 
 
 def budget_decision(report) -> Decision:

@@ -12,6 +12,10 @@ import math
 
 import numpy as np
 
+NEIGHBOURS = np.stack(np.meshgrid(*[(-1, 0, 1)] * 3, indexing="ij"), -1).reshape(-1, 3)
+"""(27, 3) int: a cell's own offset and its 26 neighbours'. Over them a query meets every
+indexed point within one cell edge of it (CellIndex.pairs_near)."""
+
 
 class CellIndex:
     """Points bucketed into cubic cells of edge `cell_size_m`, sorted by cell.
@@ -123,8 +127,8 @@ class CellIndex:
                    offset=(0, 0, 0)) -> tuple[np.ndarray, np.ndarray]:
         """Every (query, indexed point) pair of the query points_m (q, 3) m with the indexed
         points in the cell `offset` (3 ints) cells from the query's own: (query rows (p,),
-        sorted-order indices (p,)), both int64. Over the 27 offsets of -1..1 a query meets
-        every indexed point within one cell edge of it, and some farther."""
+        sorted-order indices (p,)), both int64. Over the 27 NEIGHBOURS a query meets every
+        indexed point within one cell edge of it, and some farther."""
         cells = self._cells(np.asarray(points_m, dtype=np.float64)) + np.asarray(offset)
         inside = np.all((cells >= 0) & (cells < self._dims), axis=1)
         rows = np.flatnonzero(inside)
