@@ -12,7 +12,8 @@ texels' area, "median seen" the area-weighted median of the lights' seen shares.
 
 Scenes: cornell, interior, outdoor, samurai (benchmarks/accuracy_sweep.py; the monastery
 comes from the pybullet wheel, see there), nave, storeys (benchmarks/enclosed_levels.py),
-hall, cloister (benchmarks/occluded_levels.py).
+hall, cloister (benchmarks/occluded_levels.py), basilica, castle
+(benchmarks/pillared_levels.py).
 
 Writes --out (default out/levels): results.json, table.md (the markdown table, headed by
 the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differences),
@@ -50,14 +51,19 @@ from indirect_spotlights.bake.evaluation import metrics, png  # noqa: E402
 import accuracy_sweep  # noqa: E402
 import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
+import pillared_levels  # noqa: E402
 
 ROOT = accuracy_sweep.ROOT
-SCENES = ("cornell", "interior", "outdoor", "samurai", "nave", "storeys", "hall", "cloister")
+SCENES = ("cornell", "interior", "outdoor", "samurai", "nave", "storeys", "hall", "cloister",
+          "basilica", "castle")
 METHODS = {
     "thesis": dict(mode="thesis"),
     "spots": dict(mode="adaptive", light_model="SPOT"),
     "area": dict(mode="adaptive", light_model="AREA"),
     "texel": dict(mode="texel", shadows="ON"),
+    "thesis-area": dict(mode="thesis", light_model="AREA"),
+    "spots-own": dict(mode="adaptive", light_model="SPOT"),
+    "area-own": dict(mode="adaptive", light_model="AREA"),
     "spots-on": dict(mode="adaptive", light_model="SPOT", shadows="ON"),
     "area-on": dict(mode="adaptive", light_model="AREA", shadows="ON"),
     # Live's drafts (bake/blender/live.py _draft_settings, DRAFT_FIXED), and the thesis
@@ -65,10 +71,14 @@ METHODS = {
     "draft": dict(mode="draft", shadows="ON"),
     "thesis-draft": dict(mode="thesis", shadows="ON"),
 }
-FIXED = {"draft": ("reach",), "thesis-draft": ("reach",)}
+FIXED = {"draft": ("reach",), "thesis-draft": ("reach",), "spots-own": ("choice",),
+         "area-own": ("choice",)}
 """The decisions a method's bakes make the fixed way (scene_decisions.fixed_effects)."""
 DEFAULT_METHODS = ("thesis", "spots", "area", "texel")
 LABELS = {"thesis": "thesis defaults", "spots": "adaptive spots", "area": "adaptive area",
+          "thesis-area": "thesis, area lights",
+          "spots-own": "adaptive spots, never the thesis",
+          "area-own": "adaptive area, never the thesis",
           "texel": "one spot per texel (shadows On)", "spots-on": "adaptive spots, shadows On",
           "area-on": "adaptive area, shadows On", "draft": "Live draft (grid)",
           "thesis-draft": "Live draft before (thesis, shadows On)"}
@@ -79,6 +89,8 @@ def build(name: str) -> bpy.types.Scene:
         return enclosed_levels.build(name)
     if name in occluded_levels.BUILDERS:
         return occluded_levels.build(name)
+    if name in pillared_levels.BUILDERS:
+        return pillared_levels.build(name)
     return accuracy_sweep.build(name)
 
 
