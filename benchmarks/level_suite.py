@@ -22,7 +22,8 @@ the command), <scene>/<method>/*.png (truth | one spot per texel | baked; differ
 Run: .venv/bin/python benchmarks/level_suite.py [--scenes nave,storeys] [--methods
         thesis,spots,area,texel (also spots-on, area-on: adaptive with shadows On; draft,
         thesis-draft: Live's drafts now and before)] [--resolution 128] [--size 64] [--samples 1024]
-        [--light-samples 128] [--append] [--receivers 1024]
+        [--light-samples 128] [--dark-light-samples 0] [--light-noise] [--append]
+        [--receivers 1024]
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
 from indirect_spotlights.bake.core import estimate, landing, scene_decisions  # noqa: E402
-from indirect_spotlights.bake.evaluation import visibility  # noqa: E402
+from indirect_spotlights.bake.core import seen  # noqa: E402
+from indirect_spotlights.bake.core import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
 from indirect_spotlights.bake.evaluation import metrics, png  # noqa: E402
@@ -52,6 +54,7 @@ import accuracy_sweep  # noqa: E402
 import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
 import pillared_levels  # noqa: E402
+import seen_estimate  # noqa: E402
 
 ROOT = accuracy_sweep.ROOT
 SCENES = ("cornell", "interior", "outdoor", "samurai", "nave", "storeys", "hall", "cloister",
@@ -75,6 +78,10 @@ FIXED = {"draft": ("reach",), "thesis-draft": ("reach",), "spots-own": ("choice"
          "area-own": ("choice",)}
 """The decisions a method's bakes make the fixed way (scene_decisions.fixed_effects)."""
 DEFAULT_METHODS = ("thesis", "spots", "area", "texel")
+DARK = ("nave", "hall", "basilica", "castle")
+"""Closed buildings whose lit share is small: hundreds of lights near their surfaces make
+the lights' own Cycles render noisy (the basilica's adaptive spots: 34.6% between two seeds
+at 256 samples, 8.8% at 2,048), so their lights render with --dark-light-samples."""
 LABELS = {"thesis": "thesis defaults", "spots": "adaptive spots", "area": "adaptive area",
           "thesis-area": "thesis, area lights",
           "spots-own": "adaptive spots, never the thesis",
@@ -116,7 +123,8 @@ def measured_sight(found: list):
                       "landed_seen_share": visibility.landed_seen_share(
                           landed.visible, lights.labels, lights.positions_m,
                           lights.directions, local_m, rsm.normals, landed.sources,
-                          rsm.texel_size_m)})
+                          rsm.texel_size_m),
+                      "seen_estimate": seen_error(rsm, settings, level, solved)})
         return solved
 
     pipeline.solve_steps = solve_steps
@@ -126,12 +134,30 @@ def measured_sight(found: list):
         pipeline.solve_steps = original
 
 
+def seen_error(rsm, settings, level, solved) -> float | None:
+    """The error seen_estimate.py estimates for a solve where the camera looks, or None."""
+    if level.seen is None or not len(level.seen):
+        return None
+    receivers = seen.shifted(level.seen, rsm.origin_m)
+    local_m = rsm.positions_m - rsm.origin_m
+    truth = seen_estimate.gathered_truth(
+        level.rays, rsm.origin_m, local_m, rsm.normals, rsm.flux_w.sum(axis=1),
+        rsm.surface_area_m2, rsm.texel_size_m, receivers, level.reach_m)
+    lights = seen_estimate.candidate(solved.lights, solved.shadows, settings.light_model,
+                                     rsm.texel_size_m,
+                                     solved.area.clearance_m if solved.area else None)
+    baked = seen_estimate.candidate_irradiance(
+        lights, receivers, landing.visibility_test(level.rays, rsm.origin_m), rsm.texel_size_m)
+    return seen_estimate.block_error(baked, truth, receivers)
+
+
 def run_scene(name: str, args, rows: list[dict]) -> None:
     build(name)
     scene, layer = bpy.context.scene, bpy.context.view_layer
+    light_samples = max(args.light_samples, args.dark_light_samples if name in DARK else 0)
     settings = ev.EvaluateSettings(image_px=args.size, truth_samples=args.samples,
-                                   light_samples=args.light_samples, eevee=False,
-                                   light_noise=False, texel_resolution=0)
+                                   light_samples=light_samples, eevee=False,
+                                   light_noise=args.light_noise, texel_resolution=0)
     suns = [ob.name for ob in scene.objects if ob.type == "LIGHT" and ob.data.type == "SUN"]
     directory = tempfile.mkdtemp(prefix="indirect_spotlights_levels_")
     results = {}
@@ -150,6 +176,7 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
                                                 directory, eevee=False)
                 results[method] = result
                 rows.append(row_of(name, method, result, truth, sight))
+                rows[-1]["light_samples"] = light_samples
                 print_row(rows[-1])
     finally:
         shutil.rmtree(directory, ignore_errors=True)
@@ -181,14 +208,17 @@ def row_of(name: str, method: str, result: ev.BakeEvaluation, truth: ev.Truth,
            sight: list[dict]) -> dict:
     report, error = result.report, result.cycles.error
     # One sun per scene of the suite; with more, the first sun's figures.
-    seen = sight[0] if sight else {"blind_area_share": 0.0, "median_visible_share": 1.0,
+    sighted = sight[0] if sight else {"blind_area_share": 0.0, "median_visible_share": 1.0,
                                    "landed_seen_share": 1.0}
     return {"scene": name, "method": method, "resolution": report.settings["resolution"],
             "lights": report.lights, "texels": report.texels,
             "error": error.block_relative_l1, "energy": error.energy_ratio,
             "truth_noise": truth.noise.block_relative_l1,
+            "light_noise": (result.cycles.noise.block_relative_l1
+                            if result.cycles.noise is not None else None),
             "estimated_error": report.estimated_error,
-            "bake_s": report.seconds["total"], "render_s": result.cycles.seconds, **seen}
+            "seen_estimate": sighted.get("seen_estimate"),
+            "bake_s": report.seconds["total"], "render_s": result.cycles.seconds, **sighted}
 
 
 def print_row(row: dict) -> None:
@@ -196,8 +226,11 @@ def print_row(row: dict) -> None:
           f"({row['lights'] / max(row['texels'], 1):.1%} of {row['texels']}), error "
           f"{row['error']:.1%}, energy {row['energy']:.3f}, blind {row['blind_area_share']:.1%}"
           f", median seen {row['median_visible_share']:.2f}, landed seen "
-          f"{row['landed_seen_share']:.1%}, bake {row['bake_s']:.1f} s, "
-          f"render {row['render_s']:.1f} s", flush=True)
+          f"{row['landed_seen_share']:.1%}, bake {row['bake_s']:.1f} s, estimated "
+          f"{row['estimated_error']:.1%}, seen estimate "
+          + (f"{row['seen_estimate']:.1%}, " if row.get("seen_estimate") is not None else "-, ")
+          + (f"light noise {row['light_noise']:.1%}, " if row.get("light_noise") else "")
+          + f"render {row['render_s']:.1f} s", flush=True)
 
 
 def table(rows: list[dict], command: str) -> str:
@@ -226,6 +259,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--size", type=int, default=64, help="camera image pixels (long side)")
     parser.add_argument("--samples", type=int, default=1024, help="ground truth samples")
     parser.add_argument("--light-samples", type=int, default=128)
+    parser.add_argument("--dark-light-samples", type=int, default=0,
+                        help=f"light samples for the closed levels {', '.join(DARK)} "
+                             "(at least --light-samples)")
+    parser.add_argument("--light-noise", action="store_true",
+                        help="render each bake's lights twice and report their own noise")
     parser.add_argument("--append", action="store_true",
                         help="keep the rows of other scenes and methods in --out/results.json")
     parser.add_argument("--out", default=os.path.join(ROOT, "out", "levels"))

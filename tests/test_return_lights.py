@@ -21,8 +21,19 @@ def _decision(report):
     return found
 
 
+@pytest.fixture
+def adaptive_lights():
+    """Return lights belong to the adaptive lights: on the ribbed roof an adaptive bake ships
+    the thesis clustering, which its estimate and Cycles find better (at RSM 32, 48 px:
+    spots 68% against 93%, area 48% against 56%; bake/core/choice.py), so these tests bake
+    with that choice fixed."""
+    with fixed_effects("choice"):
+        yield
+
+
 @pytest.mark.parametrize("model", ["AREA", "SPOT"])
-def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof, model):
+def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof, model,
+                                                                           adaptive_lights):
     report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model))
     lights = emit.generated_lights(roof)
     returning = [ob for ob in lights if ob.indirect_spotlight.returns]
@@ -40,7 +51,7 @@ def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof,
         assert axis.z < 0.0  # down onto the roof
         assert twin.data.type == partner.data.type == emit.light_models.blender_type(model)
         assert twin.indirect_spotlight.flux_w[1] < partner.indirect_spotlight.flux_w[1]
-    with fixed_effects("return"):
+    with fixed_effects("return", "choice"):
         none = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive",
                                               light_model=model))
     assert not any(ob.indirect_spotlight.returns for ob in emit.generated_lights(roof))
@@ -63,14 +74,14 @@ def test_a_flat_floor_and_the_thesis_mode_get_no_return_light(empty_scene):
     assert not _decision_or_none(thesis)
 
 
-def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof):
+def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof, adaptive_lights):
     # The ridges light each other, which lights hovering over the roof and facing away from
     # it cannot do. Shadows On for both, so that only the return lights differ (Automatic
     # leaves a different share of each bake's lights unshadowed). Measured (48 px, 64
     # samples): with return lights 58 % error and 0.42 of the energy, without 81 % and 0.19
     # on bpy 4.5; 61 % / 0.39 and 81 % / 0.20 on 5.3 (the truth's own noise 4 %).
     def measured(fixed):
-        with fixed_effects(*fixed):
+        with fixed_effects("choice", *fixed):
             return builders.cycles_error(BakeSettings(resolution=32, mode="adaptive",
                                                       light_model="AREA", shadows="ON"))
 
@@ -84,7 +95,8 @@ def _facing(ob):
 
 
 @pytest.mark.parametrize("change", ["dim", "delete"])
-def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(roof, change):
+def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(roof, change,
+                                                                              adaptive_lights):
     # A light and its return light carry one cluster's texels, so a re-bake keeps both or
     # neither. Before they were paired, re-baking after the artist dimmed the return light
     # baked the cluster again beside it (its return share twice over), and a deleted return

@@ -18,7 +18,7 @@ import bpy
 import numpy as np
 
 from ..core import (bounce, clustering, estimate, framing, landing, ownership, reach, refine,
-                    scene_decisions, threads)
+                    scene_decisions, seen, threads)
 from ..core.decisions import Decision
 from ..core.errors import BakeError, BakeInputError
 from ..core.matching import limits_for_level
@@ -26,7 +26,7 @@ from ..core.settings import BakeReport, BakeSettings
 from ..core.solve import Level, SunLights, solve_steps
 from ..core.steps import staged
 from ..core.sun_camera import render_origin
-from . import bounce_capture, capture, emit
+from . import bounce_capture, capture, emit, view
 from .render_scene import HeldRenderScene
 from .surfaces import RenderedSurfaces
 
@@ -286,9 +286,21 @@ def _scene_inputs(context: bpy.types.Context, settings: BakeSettings,
     surfaces = (RenderedSurfaces(view_layer, depsgraph, origin_m) if reuse is None
                 else reuse.surfaces_for(view_layer, depsgraph, origin_m))
     return _Inputs(scene, view_layer, lit, [sun for sun in suns if sun.is_dark],
-                   Level(surfaces, corners, reach_m, framed.boxes_m),
+                   Level(surfaces, corners, reach_m, framed.boxes_m,
+                         _camera_receivers(scene, surfaces, corners, reach_m)),
                    _previous_sources(scene, reuse) if keep_edits else {},
                    _protected_lights(scene, reuse) if keep_edits else [], framed, reuse)
+
+
+def _camera_receivers(scene: bpy.types.Scene, surfaces: RenderedSurfaces, corners_m,
+                      reach_m: float) -> seen.Seen | None:
+    """Where the scene's camera looks (core/seen.py), world space; None without a camera."""
+    found = view.scene_view(scene)
+    if found is None:
+        return None
+    centre_m = np.asarray(corners_m, dtype=np.float64).mean(axis=0)
+    far_m = reach_m + float(np.linalg.norm(found.frame_m.mean(axis=0) - centre_m))
+    return seen.seen_receivers(surfaces, found, far_m, np.zeros(3))
 
 
 def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_edits: bool,
@@ -322,7 +334,7 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
     baked.decisions += solved.decisions
     # The self-estimate waits until the lights are out (bake_steps).
     baked.estimates.append((len(baked.sun_figures), solved.lights, solved.local_m, rsm,
-                            solved.area))
+                            solved.area, solved.estimated_error))
     baked.seconds["cluster"] += time.perf_counter() - tick
     baked.batches.append(_batch(sun, rsm, solved, settings))
     baked.flux_texels_w += rsm.total_flux_w
@@ -416,22 +428,28 @@ def _further_bounces(inputs: _Inputs, sun: capture.Sun, rsm, solved: SunLights,
 def _estimated_error(level: Level, baked: _Baked, light_model: str) -> float:
     """The bake's estimated error (refine.estimated_error at held-out receivers), weighted
     by each sun's flux; each sun's own, and the range shown for it, go into its figures."""
-    weighted = 0.0
-    for figure, lights, local_m, rsm, area in baked.estimates:
+    weighted, figures = 0.0, []
+    for figure, lights, local_m, rsm, area, made in baked.estimates:
         if not rsm.texel_count:
             baked.sun_figures[figure].update(estimated_error=0.0, estimated_range=[0.0, 0.0])
             continue
-        held_out = landing.landing_receivers(
-            level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
-            estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, level.reach_m)
-        estimated = refine.estimated_error(
-            lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            light_model, held_out, area)
+        estimated = made  # the solve's, where it weighed two clusterings (core/choice.py)
+        if estimated is None:
+            held_out = landing.landing_receivers(
+                level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+                estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, level.reach_m)
+            estimated = refine.estimated_error(
+                lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+                rsm.texel_size_m, light_model, held_out, area)
         baked.sun_figures[figure].update(
             estimated_error=estimated,
             estimated_range=list(estimate.shown_range(estimated, light_model)))
         weighted += estimated * float(rsm.total_flux_w.sum())
-    return weighted / max(float(baked.flux_texels_w.sum()), 1e-300)
+        figures.append((estimated, float(rsm.total_flux_w.sum())))
+    total = float(baked.flux_texels_w.sum())
+    if len(figures) == 1 and figures[0][1] == total:  # its own figure, not rounded via flux
+        return figures[0][0]
+    return weighted / max(total, 1e-300)
 
 
 def _ray_cast_decisions(surfaces: RenderedSurfaces) -> list[dict]:

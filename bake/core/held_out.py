@@ -94,17 +94,39 @@ def texel_side(members: np.ndarray, starts: np.ndarray, positions_m, normals, fl
 
 def held_out_error(members, starts, light_m, direction, positions_m, normals, flux_w,
                    receiver_m, receiver_normal, model: str, area_m2, texel_size_m: float,
-                   visibility: np.ndarray | None = None, rectangles=None) -> float:
+                   visibility: np.ndarray | None = None, rectangles=None,
+                   returned_share: np.ndarray | None = None) -> float:
     """Estimated error (fraction): sum_r |sum_c light_c - texels_c| / sum_r sum_c texels_c
     at the receivers (m, 3), texels_c from texel_side. light_m, direction : (k, 3) each
     cluster's light on its surface and its axis; area_m2 : (k,); visibility : (k,) the share
     of each light's flux that gets out (estimate.cluster_visibility), None for all of it;
-    rectangles as in estimate.light_irradiance; the rest as texel_side."""
+    rectangles as in estimate.light_irradiance; returned_share : (k,) the share of each
+    light's flux its return light sends back the other way from the same place
+    (returning.py), None for none; the rest as texel_side."""
     side = texel_side(members, starts, positions_m, normals, flux_w, receiver_m,
                       receiver_normal, texel_size_m)
     light_flux = np.add.reduceat(flux_w[members], starts)
     if visibility is not None:
         light_flux = light_flux * visibility
-    light = estimate.light_irradiance(light_m, direction, light_flux, model, area_m2,
-                                      texel_size_m, receiver_m, receiver_normal, rectangles)
+    share = np.zeros(len(light_m)) if returned_share is None else returned_share
+    light = estimate.light_irradiance(light_m, direction, light_flux * (1.0 - share), model,
+                                      area_m2, texel_size_m, receiver_m, receiver_normal,
+                                      rectangles)
+    if np.any(share > 0.0):
+        light += _returned(light_m, direction, light_flux * share, model, area_m2,
+                           texel_size_m, receiver_m, receiver_normal, rectangles)
     return estimate.relative_error((light - side).sum(axis=0), side.sum(axis=0))
+
+
+def _returned(light_m, direction, flux_w, model, area_m2, texel_size_m, receiver_m,
+              receiver_normal, rectangles) -> np.ndarray:
+    """(k, m) W/m² of the return lights: each at its light's emitted place, turned round."""
+    offset_m, _ = light_models.geometry(model, area_m2, texel_size_m)
+    if rectangles is not None:
+        offset_m = offset_m + rectangles[0]
+    # light_irradiance moves a light along its axis by the offset: from twice as far out,
+    # turned round, it lands where its partner is emitted.
+    start_m = light_m + direction * (2.0 * offset_m)[:, None]
+    turned = None if rectangles is None else (rectangles[0], rectangles[1], rectangles[2])
+    return estimate.light_irradiance(start_m, -direction, flux_w, model, area_m2,
+                                     texel_size_m, receiver_m, receiver_normal, turned)

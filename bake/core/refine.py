@@ -267,6 +267,12 @@ def _steering(budget: int) -> int:
     return min(estimate.RECEIVERS, max(64, _DIFFERENCE_ELEMENTS // budget))
 
 
+def renumbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """Labels (n,) renumbered by each cluster's smallest key (n,) uint64, as the adaptive
+    mode numbers them: the same clusters get the same numbers whatever the texels' order."""
+    return _numbered(labels, key)
+
+
 def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
     """Labels renumbered by each cluster's smallest key: the same lights get the same numbers
     whatever the texels' order."""
@@ -493,7 +499,7 @@ class _Anchoring(_Texels):
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
                     texel_size_m: float, model: str = "SPOT", landing=None,
-                    area=None) -> float:
+                    area=None, returned_share: np.ndarray | None = None) -> float:
     """Estimated error (fraction) of emitted lights against one Lambertian light per texel
     (held_out.held_out_error), at the held-out receivers (not those that steered the adaptive
     splits): landing receivers of seed estimate.HELD_OUT_SEED if given, else texels.
@@ -502,7 +508,8 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
     light model's offset starts. With more than _ESTIMATE_MAX_CLUSTERS lights, a hash-chosen
     subset of them is compared with their own texels. area : the area lights' rectangles as
     emitted (solve.AreaShape, one per light) or None: then each area light is one softened
-    point.
+    point. returned_share : (k,) the share of each light's flux its return light sends back
+    (solve.SunLights.returned_share), None for none.
     """
     if lights.count == 0:
         return 0.0
@@ -522,7 +529,8 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
     return held_out.held_out_error(
         members, starts, light_m, direction, texels.positions_m, texels.normals,
         texels.scalar_flux_w, texels.rx_m, texels.rx_n, model, area_m2, texels.texel_size_m,
-        texels.visibility(members, starts, light_m, direction, area_m2, model), rectangles)
+        texels.visibility(members, starts, light_m, direction, area_m2, model), rectangles,
+        None if returned_share is None else returned_share[found])
 
 
 def budget_decision(report) -> Decision:

@@ -18,12 +18,14 @@ from .decisions import Decision
 from .matching import MatchLimits
 from .rsm import ReflectiveShadowMap
 
-FIXED_EFFECTS = ("colour", "reach", "texels", "return", "cover")
+FIXED_EFFECTS = ("colour", "reach", "texels", "return", "cover", "choice", "blind")
 """Effects a bake can be told to do the thesis's fixed way instead of deciding them:
 colour (the fixed colour limit: no grey skip, no texture smoothing), reach (every light
 reaches the level's diagonal, none merged), texels (every lit texel is clustered), return
 (no return lights, returning.py; only the adaptive mode makes them), cover (area lights keep
-their whole rectangle where geometry covers part of it, covered.py).
+their whole rectangle where geometry covers part of it, covered.py), choice (an adaptive bake
+ships its own lights without weighing the thesis clustering of the same capture, solve.py),
+blind (an adaptive bake keeps clusters whose light cannot see most of their texels, unblind.py).
 Not a user setting: benchmarks and tests measure what each decision is worth with
 fixed_effects()."""
 _fixed: frozenset[str] = frozenset()

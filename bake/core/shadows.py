@@ -26,21 +26,35 @@ AIM_CHUNK = 256
 """Lights whose view of every object is weighed at once (memory: lights x objects)."""
 SEED = 5
 """The rays' seed: the same level gets the same shadows."""
+RECEIVER_RAYS = 16
+"""Rays each light casts to the receivers its light would reach (where the bounce lands,
+where the camera looks): the RECEIVER_TOP it would light most, the rest drawn by how much."""
+RECEIVER_TOP = 4
+HIDDEN_SHARE = 0.02
+"""A light whose rays say that more than this share of its light at the receivers would
+reach them through a surface gets its shadow."""
 
 
 def shadow_flags(mode: str, rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarray,
-                 reach_m, boxes_m: np.ndarray | None = None) -> np.ndarray:
+                 reach_m, boxes_m: np.ndarray | None = None,
+                 receivers: tuple[np.ndarray, np.ndarray] | None = None,
+                 rectangles: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(k,) bool, the lights that cast shadows under mode ON, OFF or AUTO (occluded_lights).
     emitted_m : (k, 3) m world space, where each light is emitted; directions : (k, 3) unit;
     reach_m : each light's reach, (k,) m or one for all; boxes_m : (o, 2, 3) m, the level's
-    objects' bounds (lowest, highest corner), which the rays also aim at."""
+    objects' bounds (lowest, highest corner), which the rays also aim at; receivers :
+    (positions (m, 3) m world space, unit normals (m, 3)), points whose light matters;
+    rectangles : area lights' (edges (k, 3) unit, sides (k, 2) m), whose corners emit too."""
     if mode != "AUTO":
         return np.full(len(emitted_m), mode == "ON")
-    return occluded_lights(rays, emitted_m, directions, reach_m, boxes_m)
+    return occluded_lights(rays, emitted_m, directions, reach_m, boxes_m,
+                           receivers=receivers, rectangles=rectangles)
 
 
 def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarray, reach_m,
-                    boxes_m: np.ndarray | None = None, seed: int = SEED) -> np.ndarray:
+                    boxes_m: np.ndarray | None = None, seed: int = SEED,
+                    receivers: tuple[np.ndarray, np.ndarray] | None = None,
+                    rectangles: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(k,) bool: lights whose light, without a shadow, would pass through a surface.
 
     Unshadowed, a light lights every surface in its reach that faces it, also those behind
@@ -52,7 +66,9 @@ def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarr
     each of the TARGETS objects in front of it that look largest from it (a building far
     off is a small part of a light's sky, and random rays miss it, while the light it would
     pass into the building adds up over every light outside); then the rest of
-    RAYS_PER_LIGHT distributed as its light."""
+    RAYS_PER_LIGHT distributed as its light. Given receivers, a light whose light would
+    reach one of them through a surface also needs its shadow (_receivers_behind): what a
+    light lights decides, not only where its random rays go."""
     k = len(emitted_m)
     needs = np.zeros(k, dtype=bool)
     reach = np.broadcast_to(np.asarray(reach_m, dtype=np.float64), (k,))
@@ -73,7 +89,85 @@ def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarr
         start_m, towards_, owner_ = start_m[keep], towards_[keep], owner_[keep]
         through = _passes_through(rays, start_m, towards_, reach[owner_], offset_m)
         needs[owner_[through]] = True
+    if receivers is not None and len(receivers[0]) and k:
+        from_m, owner = _emitting_points(emitted_m, directions, rectangles)
+        behind = _receivers_behind(rays, from_m, directions[owner], reach[owner], receivers,
+                                   ~needs[owner], seed + 1, offset_m)
+        needs[owner[behind]] = True
     return needs
+
+
+def _emitting_points(emitted_m, directions, rectangles):
+    """(points (p, 3) m, light (p,)): each light's emitting point, and for area lights
+    their rectangles' corners (a hair inside them)."""
+    k = len(emitted_m)
+    if rectangles is None:
+        return emitted_m, np.arange(k)
+    edges, sides_m = (np.asarray(part, dtype=np.float64) for part in rectangles)
+    across = np.cross(directions, edges)
+    points, owner = [emitted_m], [np.arange(k)]
+    for a, b in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        points.append(emitted_m + 0.49 * (a * sides_m[:, :1] * edges
+                                          + b * sides_m[:, 1:] * across))
+        owner.append(np.arange(k))
+    return np.concatenate(points), np.concatenate(owner)
+
+
+def _receivers_behind(rays: RayCaster, emitted_m, directions, reach_m, receivers,
+                      lights: np.ndarray, seed: int, offset_m: float) -> np.ndarray:
+    """(p,) bool: the masked emitting points (p, 3) m that would send, without a shadow,
+    more than HIDDEN_SHARE of their light at the receivers to receivers that a surface hides
+    from them. Each casts RECEIVER_RAYS rays to receivers in its reach: the RECEIVER_TOP it
+    would light most (spot profile x the receiver's cosine / distance²), the others drawn in
+    proportion to that, each standing for an equal share of the rest."""
+    found = np.zeros(len(emitted_m), dtype=bool)
+    points_m, normals = (np.asarray(part, dtype=np.float64) for part in receivers)
+    chosen = np.flatnonzero(lights)
+    rng = np.random.default_rng(seed)
+    for start in range(0, len(chosen), AIM_CHUNK):
+        rows = chosen[start:start + AIM_CHUNK]
+        offset = points_m[None, :, :] - emitted_m[rows, None, :]
+        distance_m = np.linalg.norm(offset, axis=2)
+        towards = offset / np.maximum(distance_m, 1e-9)[:, :, None]
+        out = np.clip(np.einsum("kmi,ki->km", towards, directions[rows]), 0.0, 1.0)
+        into = np.clip(-np.einsum("kmi,mi->km", towards, normals), 0.0, 1.0)
+        weight = np.where(distance_m < reach_m[rows, None],
+                          out * out * (3.0 - 2.0 * out) * into / np.maximum(distance_m, 1e-3) ** 2,
+                          0.0)
+        light, receiver, stands_for = _picked_receivers(weight, rng)
+        if len(light) == 0:
+            continue
+        length = distance_m[light, receiver]
+        # Short of the receiver by a hair of the way: a ray that grazes the receiver's own
+        # surface does not count as hidden.
+        short_m = np.maximum(2.0 * offset_m, 1e-2 * length)
+        hidden, _, _ = rays.cast_from(emitted_m[rows[light]] + towards[light, receiver]
+                                      * offset_m, towards[light, receiver],
+                                      np.maximum(length - offset_m - short_m, 0.0))
+        share = (np.bincount(light, weights=stands_for * hidden, minlength=len(rows))
+                 / np.maximum(weight.sum(axis=1), 1e-300))
+        found[rows[share > HIDDEN_SHARE]] = True
+    return found
+
+
+def _picked_receivers(weight: np.ndarray, rng):
+    """(light (p,), receiver (p,), the light each pick stands for (p,)) of weight (k, m):
+    per row its RECEIVER_TOP largest, each for itself, and RECEIVER_RAYS - RECEIVER_TOP more
+    drawn in proportion to the weight, each for an equal share of the rest of the row."""
+    k, m = weight.shape
+    top = np.argsort(-weight, axis=1, kind="stable")[:, :RECEIVER_TOP]
+    top_weight = np.take_along_axis(weight, top, axis=1)
+    rest = np.maximum(weight.sum(axis=1) - top_weight.sum(axis=1), 0.0)
+    draws = RECEIVER_RAYS - RECEIVER_TOP
+    cumulative = np.cumsum(weight, axis=1)
+    targets = rng.random((k, draws)) * cumulative[:, -1:]
+    drawn = np.minimum((cumulative[:, None, :] < targets[:, :, None]).sum(axis=2), m - 1)
+    light = np.concatenate([np.repeat(np.arange(k), top.shape[1]), np.repeat(np.arange(k), draws)])
+    receiver = np.concatenate([top.ravel(), drawn.ravel()])
+    stands_for = np.concatenate([top_weight.ravel(), np.repeat(rest / draws, draws)])
+    # A draw can land on a top receiver: it then stands for the rest, as any draw does.
+    useful = weight[light, receiver] > 0.0
+    return light[useful], receiver[useful], stands_for[useful]
 
 
 def _aimed_rays(emitted_m, directions, boxes_m, lights: np.ndarray, rng):
@@ -107,10 +201,15 @@ def _aimed_rays(emitted_m, directions, boxes_m, lights: np.ndarray, rng):
 
 def _passes_through(rays: RayCaster, origins_m, towards, reach_m, offset_m: float
                     ) -> np.ndarray:
-    """(r,) bool: rays that, after their first surface and within reach_m (r,), meet a
-    surface that faces them. A surface whose front faces along the ray is the far side of a
-    solid the ray went into, which the light could not light anyway: the ray goes on, for
-    at most MAX_HITS surfaces in all. Each cast starts offset_m along the ray."""
+    """(r,) bool: rays that, after their first surface and within reach_m (r,), meet another
+    surface the light would light without a shadow. A ray that entered a solid through a
+    surface facing it leaves through a surface facing along it, the solid's far side, which
+    no one sees: it goes on. Every other surface after the first counts, whichever way it
+    faces: a surface facing away that the ray did not just enter is the back of a
+    single-sided plane or a flipped face, and Cycles and EEVEE light both sides of a surface
+    (a level of planes, or with flipped normals, leaked light through its walls under the
+    rule that skipped every surface facing away). Each cast starts offset_m along the ray;
+    at most MAX_HITS surfaces in all."""
     def cast(starts_m, rows):
         return rays.cast_from(starts_m + towards[rows] * offset_m, towards[rows],
                               np.maximum(reach_m[rows] - travelled_m[rows] - offset_m, 0.0))
@@ -118,17 +217,21 @@ def _passes_through(rays: RayCaster, origins_m, towards, reach_m, offset_m: floa
     through = np.zeros(len(origins_m), dtype=bool)
     travelled_m = np.zeros(len(origins_m))
     rows = np.arange(len(origins_m))
-    hit, at_m, _ = cast(origins_m, rows)
+    hit, at_m, normals = cast(origins_m, rows)
     travelled_m = np.linalg.norm(at_m - origins_m, axis=1)
+    entered = np.einsum("ij,ij->i", normals, towards) < 0.0
     rows = np.flatnonzero(hit & (travelled_m < reach_m))
     for _ in range(MAX_HITS - 1):
+        if len(rows) == 0:
+            break
         again, next_m, normals = cast(at_m[rows], rows)
-        facing = again & (np.einsum("ij,ij->i", normals, towards[rows]) < 0.0)
-        through[rows[facing]] = True
-        onward = again & ~facing
-        travelled_m[rows[onward]] += np.linalg.norm(next_m[onward] - at_m[rows[onward]], axis=1)
-        at_m[rows[onward]] = next_m[onward]
-        rows = rows[onward]
+        leaving = again & entered[rows] & (np.einsum("ij,ij->i", normals, towards[rows]) >= 0.0)
+        through[rows[again & ~leaving]] = True
+        onward = rows[leaving]
+        travelled_m[onward] += np.linalg.norm(next_m[leaving] - at_m[onward], axis=1)
+        at_m[onward] = next_m[leaving]
+        entered[onward] = False
+        rows = onward
     return through
 
 

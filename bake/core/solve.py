@@ -15,12 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import (area_lights, clustering, covered, estimate, landing, light_models, reach, refine,
-               returning, scene_decisions, shadows)
+               returning, scene_decisions, shadows, steps, unblind)
+from . import choice
 from .clustering import AggregateLights
 from .errors import BakeError
 from .matching import MatchLimits
 from .rays import RayCaster
 from .rsm import ReflectiveShadowMap, texture_smoothed_flux
+from .seen import Seen
 from .settings import BakeSettings
 
 TEXTURE_SMOOTHING_FRACTION = 0.25
@@ -32,6 +34,11 @@ does not split lights by colour, distinct colours still do. The lights' flux is 
 own, unsmoothed."""
 
 
+THESIS_SHARE = 0.15
+"""The share of an adaptive solve's progress that clustering the thesis's way to weigh it
+takes (choice.py): it is a fraction of the adaptive run's time."""
+
+
 @dataclass(frozen=True)
 class Level:
     """What one sun's solve needs of the level besides its RSM.
@@ -41,12 +48,14 @@ class Level:
     reach_m : the level's diagonal (m), the farthest any light needs to reach.
     boxes_m : (o, 2, 3) m world space, each rendering object's lowest and highest corner:
         what the shadow rays aim at (shadows.occluded_lights).
+    seen : where the scene's camera looks (seen.seen_receivers, world space), or None.
     """
 
     rays: RayCaster
     corners_m: np.ndarray
     reach_m: float
     boxes_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2, 3)))
+    seen: Seen | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,8 @@ class SunLights:
     area : the rectangles of AREA lights; None for spots.
     returned_share : (k,) share of each light's flux given to its return light; None: none.
     decisions : Decision.as_dict() of what this sun's bake decided, in order.
+    estimated_error : the held-out estimate of these lights' error (a fraction) where the
+        solve made it to choose between clusterings (choice.py); None otherwise.
     """
 
     lights: AggregateLights
@@ -79,12 +90,14 @@ class SunLights:
     decisions: list[dict]
     area: AreaShape | None = None
     returned_share: np.ndarray | None = None
+    estimated_error: float | None = None
 
 
 def solve_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchLimits,
                 level: Level, sun_color=(1.0, 1.0, 1.0)):
     """Generator: yields the fraction of each clustering pass done (an adaptive bake with
-    return lights may cluster twice), returns SunLights.
+    return lights may cluster twice, and clusters the thesis's way once more to weigh it),
+    returns SunLights.
     settings.light_budget : this sun's budget, what the artist's kept lights leave of it.
     limits : the matching limits for this RSM (matching.limits_for_level)."""
     adaptive = settings.mode == "adaptive"
@@ -92,28 +105,88 @@ def solve_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchL
         level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
         estimate.RECEIVERS, estimate.LANDING_SEED, level.reach_m)
         if adaptive and rsm.texel_count else None)
+    weighs = adaptive and not scene_decisions.is_fixed("choice")
+    own = THESIS_SHARE if weighs else 0.0
+    solved = yield from steps.scaled(
+        _solved_steps(rsm, settings, limits, level, sun_color, steering), 0.0, 1.0 - own)
+    if weighs and solved.lights.count:
+        thesis = yield from steps.scaled(_solved_steps(
+            rsm, dataclasses.replace(settings, mode="thesis"), limits, level, sun_color,
+            steering), 1.0 - own, own)
+        solved = _better(rsm, settings, level, solved, thesis)
+    return solved
+
+
+def _solved_steps(rsm, settings: BakeSettings, limits, level: Level, sun_color, steering):
+    """Generator of one clustering mode's SunLights, shadows decided."""
     history: list[refine.Splits] = []
-    solved = yield from _shaped_steps(rsm, settings, limits, level, sun_color, steering,
+    solved = yield from _shaped_steps(rsm, settings, limits, level, sun_color,
+                                      steering if settings.mode == "adaptive" else None,
                                       history)
-    if adaptive and not scene_decisions.is_fixed("return") and solved.lights.count:
+    if (settings.mode == "adaptive" and not scene_decisions.is_fixed("return")
+            and solved.lights.count):
         solved = yield from _with_return_lights(rsm, settings, limits, level, sun_color,
                                                 steering, history, solved)
-    solved.shadows = _shadow_flags(solved, rsm, settings, level)
+    solved.shadows = _shadow_flags(solved, rsm, settings, level, steering)
     solved.decisions.append(shadows.shadow_decision(solved.shadows, settings.shadows,
                                                     rsm.sun_name).as_dict())
     return solved
 
 
-def _shadow_flags(solved: SunLights, rsm, settings: BakeSettings, level: Level) -> np.ndarray:
-    """(k,) bool, which of the solved lights cast shadows (shadows.shadow_flags)."""
+def _better(rsm, settings: BakeSettings, level: Level, adaptive: SunLights,
+            thesis: SunLights) -> SunLights:
+    """Of the adaptive and the thesis clustering of one capture, the thesis where its
+    estimated error (refine.estimated_error at the held-out receivers) is below
+    choice.MARGIN times the adaptive lights', else the adaptive lights. Its estimate and the
+    choice go into it (choice.py)."""
+    held_out = landing.landing_receivers(
+        level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+        estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, level.reach_m)
+    local_m = rsm.positions_m - rsm.origin_m
+    errors = tuple(refine.estimated_error(
+        candidate.lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
+        rsm.texel_size_m, settings.light_model, held_out, candidate.area,
+        candidate.returned_share) for candidate in (adaptive, thesis))
+    chosen = thesis if errors[1] < choice.MARGIN * errors[0] else adaptive
+    chosen.estimated_error = errors[1] if chosen is thesis else errors[0]
+    chosen.decisions.append(choice.choice_decision(
+        chosen is thesis, errors, adaptive.lights.count, thesis.lights.count,
+        rsm.sun_name).as_dict())
+    return chosen
+
+
+def _shadow_flags(solved: SunLights, rsm, settings: BakeSettings, level: Level,
+                  steering=None) -> np.ndarray:
+    """(k,) bool, which of the solved lights cast shadows (shadows.shadow_flags), judged
+    also at the receivers where the bounce lands (steering, or cast anew) and where the
+    camera looks (level.seen)."""
     lights = solved.lights
     emitted_m = light_models.emitted_m(
         settings.light_model, lights.positions_m, lights.directions, lights.area_m2,
         rsm.texel_size_m, solved.area.clearance_m if solved.area else None) + rsm.origin_m
+    receivers = None
+    if settings.shadows == "AUTO" and lights.count:
+        receivers = _shadow_receivers(rsm, level, steering)
     # Across the level, not each light's decided reach: that cut-off is EEVEE's, and Cycles
     # lights as far as the light goes.
+    rectangles = (solved.area.edges, solved.area.sides_m) if solved.area else None
     return shadows.shadow_flags(settings.shadows, level.rays, emitted_m, lights.directions,
-                                level.reach_m, level.boxes_m)
+                                level.reach_m, level.boxes_m, receivers, rectangles)
+
+
+def _shadow_receivers(rsm, level: Level, steering) -> tuple[np.ndarray, np.ndarray]:
+    """(positions (m, 3) m world space, normals (m, 3)): where the bounce light lands and
+    where the camera looks, the points Automatic shadows judge each light's light at."""
+    if steering is None:
+        steering = landing.landing_receivers(
+            level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
+            estimate.RECEIVERS, estimate.LANDING_SEED, level.reach_m)
+    points = [steering.positions_m + rsm.origin_m]
+    normals = [steering.normals]
+    if level.seen is not None:
+        points.append(level.seen.positions_m)
+        normals.append(level.seen.normals)
+    return np.concatenate(points), np.concatenate(normals)
 
 
 def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchLimits,
@@ -132,8 +205,8 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
     local_m = rsm.positions_m - rsm.origin_m
     try:
         if settings.mode == "adaptive":
-            labels = yield from _adaptive_label_steps(rsm, local_m, settings, receivers,
-                                                      history, earlier)
+            labels, splits = yield from _adaptive_label_steps(rsm, local_m, settings,
+                                                              receivers, history, earlier)
         else:
             match_flux = _colour_match_flux(rsm, settings, limits, sun_color, decisions)
             # The lights carry the texels' own flux: smoothing only steers the colour test.
@@ -146,9 +219,11 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
         raise BakeError(f"not enough memory to cluster {rsm.texel_count} texels: "
                         "lower the resolution") from error
     if settings.mode == "adaptive":
-        lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w,
-                                      rsm.surface_area_m2)
-        return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
+        lights = _anchored(labels, rsm, local_m)
+        if scene_decisions.is_fixed("blind"):
+            return lights
+        return (yield from _unblinded_steps(rsm, local_m, settings, receivers, lights, splits,
+                                            decisions))
     if settings.mode == "draft":  # a cube's mean can lie inside a wall (grid_clustering)
         lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
     if settings.light_budget:
@@ -157,16 +232,57 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
     return lights
 
 
-def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier):
-    """Generator of the adaptive mode's labels (n,): an earlier run's where they tell."""
-    budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier,
+                          budget: int | None = None):
+    """Generator of the adaptive mode's (labels (n,), the refine.Splits that tell labels of
+    smaller budgets or None): an earlier run's where they tell."""
+    budget = budget or settings.light_budget or refine.default_budget(rsm.texel_count)
     labels = earlier.labels_within(budget) if earlier is not None else None
-    if labels is None:
-        labels, _ = yield from refine.adaptive_label_steps(
-            local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
-            budget, settings.error_target, settings.light_model, receivers, history,
-            report_error=False)
-    return labels
+    if labels is not None:
+        return labels, earlier
+    made: list = []
+    labels, _ = yield from refine.adaptive_label_steps(
+        local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
+        budget, settings.error_target, settings.light_model, receivers, made,
+        report_error=False)
+    if history is not None:
+        history.extend(made)
+    return labels, made[0] if made else None
+
+
+def _unblinded_steps(rsm, local_m, settings, receivers, lights, splits, decisions):
+    """Generator: the adaptive lights with a second light for the unseen texels of each
+    blind cluster (unblind.py), within the budget; its decision appended to decisions."""
+    if receivers is None or receivers.visible is None or lights.count < 2:
+        return lights
+    key = estimate.position_hash(local_m)
+    args = (local_m, rsm.normals, rsm.surface_area_m2, key, rsm.texel_size_m)
+    found = unblind.blind(receivers.visible, lights, *args)
+    budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+    wanted = min(int(found.sum()), int(unblind.MAX_SHARE * budget))
+    split = 0
+    if wanted:
+        labels, _ = yield from steps.scaled(_adaptive_label_steps(
+            rsm, local_m, settings, receivers, None, splits, budget=max(1, budget - wanted)),
+            1.0, 0.0)  # a pass of its own only where the first run's splits cannot tell
+        fewer = _anchored(labels, rsm, local_m)
+        still = unblind.blind(receivers.visible, fewer, *args)
+        area = np.bincount(fewer.labels, weights=rsm.surface_area_m2, minlength=fewer.count)
+        chosen = np.flatnonzero(still)[np.argsort(-area[still], kind="stable")][:wanted]
+        labels, split = unblind.split_unseen(receivers.visible, fewer, chosen, local_m,
+                                             rsm.normals, rsm.texel_size_m)
+        lights = _anchored(refine.renumbered(labels, key), rsm, local_m)
+    if decisions is not None:
+        decisions.append(unblind.decision(split, int(found.sum()), lights.count,
+                                          rsm.sun_name).as_dict())
+    return lights
+
+
+def _anchored(labels, rsm, local_m) -> AggregateLights:
+    """The lights of labels (n,), each on its cluster's texel nearest the cluster's mean."""
+    lights = clustering.aggregate(labels, local_m, rsm.normals, rsm.flux_w,
+                                  rsm.surface_area_m2)
+    return refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
 
 
 def _colour_match_flux(rsm, settings, limits, sun_color, decisions):

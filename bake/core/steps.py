@@ -20,3 +20,17 @@ def staged(stage: str, steps, start: float, width: float, announce: bool = False
             yield stage, start + width * fraction
     finally:
         steps.close()
+
+
+def scaled(steps, start: float, width: float):
+    """Generator: runs `steps`, yielding start + width x each fraction it yields, and returns
+    what it returns: one pass of several inside a job's own 0..1 (width 0 holds at start)."""
+    try:
+        while True:
+            try:
+                fraction = next(steps)
+            except StopIteration as finished:
+                return finished.value
+            yield start + width * fraction
+    finally:
+        steps.close()

@@ -118,3 +118,48 @@ def test_on_and_off_are_what_they_say(mode, expected):
 def test_no_lights_no_rays():
     level = Rectangles([FLOOR])
     assert shadows.occluded_lights(level, np.zeros((0, 3)), np.zeros((0, 3)), 1.0).size == 0
+
+
+def test_the_back_of_a_single_sided_plane_counts_like_any_surface_behind_the_first():
+    # Two planes across the light's view whose fronts both face away from it: a level of
+    # planes, or flipped faces. No solid is entered, so the second one is lit through the
+    # first (the renderers light both sides of a surface).
+    sideways = np.array([[1.0, 0.0, 0.0]])
+    near = (0, 2.0, ((-50, 50), (-50, 50)), 1.0)
+    assert not needs([near], (0.0, 0.0, 1.0), sideways)
+    far = (0, 6.0, ((-50, 50), (-50, 50)), 1.0)
+    assert needs([near, far], (0.0, 0.0, 1.0), sideways)
+
+
+def _with_receivers(rectangles, at, direction, points, normals, rectangle=None):
+    level = Rectangles(rectangles)
+    return shadows.occluded_lights(level, np.array([at], float), direction, 100.0,
+                                   receivers=(np.array(points, float), np.array(normals, float)),
+                                   rectangles=rectangle)[0]
+
+
+def test_a_receiver_that_a_solid_hides_from_the_light_needs_its_shadow():
+    # A block before the light, nothing behind it that a ray could meet: only the point the
+    # camera sees behind it (a receiver) says that the light would pass through the block.
+    block = box((2.0, -1.0, 0.0), (3.0, 1.0, 2.0))
+    sideways = np.array([[1.0, 0.0, 0.0]])
+    assert not needs(block, (0.0, 0.0, 1.0), sideways)
+    assert _with_receivers(block, (0.0, 0.0, 1.0), sideways, [(5.0, 0.0, 1.0)],
+                           [(-1.0, 0.0, 0.0)])
+    # The same receiver in sight, or facing away from the light, needs nothing.
+    assert not _with_receivers(block, (0.0, 0.0, 1.0), sideways, [(5.0, 0.0, 6.0)],
+                               [(-1.0, 0.0, 0.0)])
+    assert not _with_receivers(block, (0.0, 0.0, 1.0), sideways, [(5.0, 0.0, 1.0)],
+                               [(1.0, 0.0, 0.0)])
+
+
+def test_an_area_light_s_corners_are_judged_too():
+    # An area light on a wall, facing +x, 4 m square; a block off to one side. The point
+    # in front of the light's centre is in its sight, but from the rectangle's upper corners
+    # the block stands in the way.
+    block = box((2.0, 1.0, -3.0), (3.0, 3.0, 3.0))
+    sideways = np.array([[1.0, 0.0, 0.0]])
+    receiver = ([(5.0, 0.0, 0.0)], [(-1.0, 0.0, 0.0)])
+    assert not _with_receivers(block, (0.0, 0.0, 0.0), sideways, *receiver)
+    square = (np.array([[0.0, 1.0, 0.0]]), np.array([[4.0, 4.0]]))
+    assert _with_receivers(block, (0.0, 0.0, 0.0), sideways, *receiver, rectangle=square)

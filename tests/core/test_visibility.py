@@ -4,7 +4,7 @@ benchmarks/level_suite.py measures), on a small hand-made map. NumPy only."""
 import numpy as np
 
 from indirect_spotlights.bake.core import estimate
-from indirect_spotlights.bake.evaluation import visibility
+from indirect_spotlights.bake.core import visibility
 
 UP = np.array([0.0, 0.0, 1.0])
 
