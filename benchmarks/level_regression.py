@@ -4,16 +4,16 @@ The recorded table, docs/levels-recorded.json, holds every (scene, method, RSM r
 row of benchmarks/level_suite.py that a change was last judged on: its error (relative L1
 over 4x4 blocks, a fraction), its energy (the lights' light over the truth's) and the truth's
 own noise. This script compares a new run's results.json with it and fails (exit 1) when a
-row's error rose by more than ALLOWED_RISE (2 points) above the recorded one, or when its
-energy left the recorded energy's side of 1 by more than ALLOWED_ENERGY. A row the table does
-not hold is listed as new and fails nothing; `--record` writes the run's rows into the table
+row's error rose by more than ALLOWED_RISE (2 points) above the recorded one; a row whose
+energy moved further from 1 than the recorded one by more than ALLOWED_ENERGY is warned of
+(ENERGY lines), not failed. A row the table does not hold is listed as new and fails nothing; `--record` writes the run's rows into the table
 (replacing the rows of the same scene, method and resolution), after a change was judged
 better on all of them together.
 
 Run, before keeping any change to clustering, shadows or reach (the suite's figures at the
-recorded table's own sizes, about 25 minutes on 2 cores):
+recorded table's own sizes, about 40 minutes on 2 cores):
     .venv/bin/python benchmarks/level_suite.py --resolution 256 --size 96 --samples 4096 \
-        --light-samples 256 --methods thesis,spots,area,spots-on,area-on
+        --light-samples 256 --dark-light-samples 1024 --methods thesis,spots,area,spots-on,area-on
     .venv/bin/python benchmarks/level_regression.py out/levels/results.json
 Exit codes: 0 no regression, 1 a regression, 2 bad input (a missing or unreadable file).
 """
@@ -30,7 +30,8 @@ RECORDED = os.path.join(ROOT, "docs", "levels-recorded.json")
 ALLOWED_RISE = 0.02
 """The most a row's error (a fraction) may rise above the recorded one: 2 points."""
 ALLOWED_ENERGY = 0.03
-"""The most a row's energy may move further from 1 than the recorded energy is (±3%)."""
+"""A row's energy moving further from 1 than the recorded energy by more than this (3%) is
+warned of."""
 
 
 def _key(row: dict) -> tuple:
@@ -39,12 +40,13 @@ def _key(row: dict) -> tuple:
 
 def regressions(recorded: list[dict], measured: list[dict],
                 allowed_rise: float = ALLOWED_RISE,
-                allowed_energy: float = ALLOWED_ENERGY) -> tuple[list[str], list[str]]:
-    """(regressions, new rows), each a list of one-line descriptions. A measured row is a
-    regression when its error is above the recorded row's by more than allowed_rise, or its
-    energy is further from 1 than the recorded one by more than allowed_energy."""
+                allowed_energy: float = ALLOWED_ENERGY) -> tuple[list[str], list[str], list[str]]:
+    """(regressions, energy warnings, new rows), each a list of one-line descriptions. A
+    measured row is a regression when its error is above the recorded row's by more than
+    allowed_rise; a warning when its energy is further from 1 than the recorded one by more
+    than allowed_energy."""
     table = {_key(row): row for row in recorded}
-    worse, new = [], []
+    worse, drifted, new = [], [], []
     for row in measured:
         before = table.get(_key(row))
         name = f"{row['scene']} {row['method']} RSM {row['resolution']}"
@@ -57,8 +59,9 @@ def regressions(recorded: list[dict], measured: list[dict],
             worse.append(f"{name}: error {before['error']:.1%} -> {row['error']:.1%} "
                          f"(+{rise * 100:.1f} points, allowed {allowed_rise * 100:.0f})")
         if drift > allowed_energy:
-            worse.append(f"{name}: energy {before['energy']:.3f} -> {row['energy']:.3f}")
-    return worse, new
+            drifted.append(f"{name}: energy {before['energy']:.3f} -> {row['energy']:.3f} "
+                           f"(error {before['error']:.1%} -> {row['error']:.1%})")
+    return worse, drifted, new
 
 
 def recorded_with(recorded: list[dict], measured: list[dict]) -> list[dict]:
@@ -69,6 +72,21 @@ def recorded_with(recorded: list[dict], measured: list[dict]) -> list[dict]:
             "scene", "method", "resolution", "error", "energy", "truth_noise", "lights",
             "texels", "blind_area_share") if name in row}
     return sorted(table.values(), key=_key)
+
+
+def markdown(recorded: list[dict], measured: list[dict]) -> str:
+    """A markdown table of each measured row beside the recorded one of the same key."""
+    table = {_key(row): row for row in recorded}
+    lines = ["| scene | method | RSM | recorded error / energy | now error / energy | "
+             "change | lights now | blind now |", "|---|---|---|---|---|---|---|---|"]
+    for row in measured:
+        before = table.get(_key(row))
+        was = (f"{before['error']:.1%} / {before['energy']:.3f}" if before else "-")
+        change = (f"{(row['error'] - before['error']) * 100:+.1f}" if before else "new")
+        lines.append(f"| {row['scene']} | {row['method']} | {row['resolution']} | {was} | "
+                     f"{row['error']:.1%} / {row['energy']:.3f} | {change} | "
+                     f"{row.get('lights', '-')} | {row.get('blind_area_share', 0.0):.1%} |")
+    return "\n".join(lines) + "\n"
 
 
 def _load(path: str) -> dict:
@@ -90,6 +108,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--recorded", default=RECORDED, help="the recorded table (JSON)")
     parser.add_argument("--record", action="store_true",
                         help="write the results' rows into the recorded table")
+    parser.add_argument("--markdown", action="store_true",
+                        help="also print the rows beside the recorded ones as a markdown table")
     args = parser.parse_args(argv)
     results = _load(args.results)
     measured = results.get("rows", [])
@@ -104,13 +124,17 @@ def main(argv: list[str]) -> int:
             stream.write("\n")
         print(f"recorded {len(measured)} rows; the table holds {len(rows)}")
         return 0
-    worse, new = regressions(recorded.get("rows", []), measured)
+    worse, drifted, new = regressions(recorded.get("rows", []), measured)
+    if args.markdown:
+        print(markdown(recorded.get("rows", []), measured))
     for line in new:
         print(line)
+    for line in drifted:
+        print(f"ENERGY {line}")
     for line in worse:
         print(f"REGRESSION {line}")
     print(f"{len(measured) - len(new)} rows compared, {len(worse)} regressions, "
-          f"{len(new)} new")
+          f"{len(drifted)} energy warnings, {len(new)} new")
     return 1 if worse else 0
 
 

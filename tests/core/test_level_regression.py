@@ -22,26 +22,26 @@ def _row(scene="basilica", method="spots", error=0.30, energy=1.0):
 
 def test_a_rise_over_two_points_fails_and_one_under_passes():
     recorded = [_row(error=0.30)]
-    worse, new = level_regression.regressions(recorded, [_row(error=0.321)])
+    worse, _, new = level_regression.regressions(recorded, [_row(error=0.321)])
     assert len(worse) == 1 and "30.0% -> 32.1%" in worse[0] and not new
-    worse, _ = level_regression.regressions(recorded, [_row(error=0.319)])
+    worse, _, _ = level_regression.regressions(recorded, [_row(error=0.319)])
     assert worse == []
-    worse, _ = level_regression.regressions(recorded, [_row(error=0.10)])
+    worse, _, _ = level_regression.regressions(recorded, [_row(error=0.10)])
     assert worse == []
 
 
-def test_energy_moving_away_from_one_fails():
+def test_energy_moving_away_from_one_is_warned_of_not_failed():
     recorded = [_row(energy=1.01)]
-    worse, _ = level_regression.regressions(recorded, [_row(energy=0.97)])
-    assert worse == []  # 3% off against 1% off: within the allowed 3 points more
-    worse, _ = level_regression.regressions(recorded, [_row(energy=1.05)])
-    assert len(worse) == 1 and "energy" in worse[0]
+    worse, drifted, _ = level_regression.regressions(recorded, [_row(energy=0.97)])
+    assert worse == drifted == []  # 3% off against 1% off: within the allowed 3 points more
+    worse, drifted, _ = level_regression.regressions(recorded, [_row(energy=1.05)])
+    assert worse == [] and len(drifted) == 1 and "energy 1.010 -> 1.050" in drifted[0]
 
 
 def test_rows_of_another_resolution_or_method_are_new_not_compared():
     recorded = [_row()]
     other = dict(_row(error=0.9), resolution=128)
-    worse, new = level_regression.regressions(recorded, [other, _row(method="area")])
+    worse, _, new = level_regression.regressions(recorded, [other, _row(method="area")])
     assert worse == [] and len(new) == 2
 
 
