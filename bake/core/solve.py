@@ -114,11 +114,15 @@ def solve_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchL
             rsm, dataclasses.replace(settings, mode="thesis"), limits, level, sun_color,
             steering), 1.0 - own, own)
         solved = _better(rsm, settings, level, solved, thesis)
+    # Shadows for the lights that ship only: the choice's estimate does not model them.
+    solved.shadows = _shadow_flags(solved, rsm, settings, level, steering)
+    solved.decisions.append(shadows.shadow_decision(solved.shadows, settings.shadows,
+                                                    rsm.sun_name).as_dict())
     return solved
 
 
 def _solved_steps(rsm, settings: BakeSettings, limits, level: Level, sun_color, steering):
-    """Generator of one clustering mode's SunLights, shadows decided."""
+    """Generator of one clustering mode's SunLights, before their shadows are decided."""
     history: list[refine.Splits] = []
     solved = yield from _shaped_steps(rsm, settings, limits, level, sun_color,
                                       steering if settings.mode == "adaptive" else None,
@@ -127,9 +131,6 @@ def _solved_steps(rsm, settings: BakeSettings, limits, level: Level, sun_color, 
             and solved.lights.count):
         solved = yield from _with_return_lights(rsm, settings, limits, level, sun_color,
                                                 steering, history, solved)
-    solved.shadows = _shadow_flags(solved, rsm, settings, level, steering)
-    solved.decisions.append(shadows.shadow_decision(solved.shadows, settings.shadows,
-                                                    rsm.sun_name).as_dict())
     return solved
 
 
