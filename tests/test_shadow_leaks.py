@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import builders
-from indirect_spotlights.bake.blender import exr, pipeline
+from indirect_spotlights.bake.blender import capture, exr, pipeline
 from indirect_spotlights.bake.core.settings import BakeSettings
 
 
@@ -45,14 +45,10 @@ def _inside_light(scene, tmp_path) -> float:
     scene.cycles.samples = 16
     scene.cycles.max_bounces = 0
     scene.cycles.device = "CPU"
-    scene.render.resolution_x, scene.render.resolution_y = 24, 16
-    scene.render.resolution_percentage = 100
-    scene.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"
-    scene.render.image_settings.color_depth = "32"
+    path = os.path.join(tmp_path, "inside.exr")
+    capture.plain_exr_output(scene.render, (24, 16), path)  # 32-bit multilayer, any Blender
     layer = scene.view_layers[0]
     layer.use_pass_diffuse_direct = True
-    path = os.path.join(tmp_path, "inside.exr")
-    scene.render.filepath = path
     bpy.ops.render.render(write_still=True)
     for ob in suns:
         ob.hide_render = False
