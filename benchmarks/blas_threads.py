@@ -48,7 +48,7 @@ def timings(resolution: int, limited: bool) -> dict[str, float]:
     if not limited:
         pipeline.threads.single_threaded_blas = contextlib.nullcontext
     try:
-        report = pipeline.bake(bpy.context, BakeSettings(resolution=resolution))
+        report = pipeline.bake(bpy.context, BakeSettings(mode="thesis", resolution=resolution))
     finally:
         pipeline.threads.single_threaded_blas = kept
     return {stage: report.seconds[stage] for stage in STAGES}

@@ -1,7 +1,7 @@
 """What cutting area lights off covered geometry (bake/core/covered.py) gains, and what it costs.
 
 For each scene and mode, in one process and against one ground truth: the bake with whole
-rectangles (fixed_effects("cover")) and with the cut, rendered with Cycles; prints error, energy,
+rectangles (BakeSettings.fixed_effects "cover") and with the cut, rendered with Cycles; prints error, energy,
 hot and dark blocks (metrics.py), the rectangles' covered share, the lights cut, and the
 cluster stage's seconds (fastest of --repeat bakes each) with their ratio.
 
@@ -28,7 +28,6 @@ from village_scene import build_village  # noqa: E402
 
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
-from indirect_spotlights.bake.core.scene_decisions import fixed_effects  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.blender.pipeline import bake  # noqa: E402
 
@@ -69,12 +68,11 @@ def main(argv: list[str]) -> int:
                 figures, seconds = {}, {}
                 for variant, fixed in (("whole", ("cover",)), ("cut", ())):
                     bake_settings = BakeSettings(mode=mode, resolution=args.resolution,
-                                                 light_model="AREA")
-                    with fixed_effects(*fixed):
-                        seconds[variant] = _cluster_s(temp, layer.name, bake_settings,
-                                                      args.repeat)
-                        result = ev.bake_and_render(temp, layer.name, bake_settings, truth,
-                                                    settings, directory, eevee=False)
+                                                 light_model="AREA",
+                                                 fixed_effects=frozenset(fixed))
+                    seconds[variant] = _cluster_s(temp, layer.name, bake_settings, args.repeat)
+                    result = ev.bake_and_render(temp, layer.name, bake_settings, truth,
+                                                settings, directory, eevee=False)
                     error = result.cycles.error
                     figures[variant] = (f"{error.block_relative_l1:.1%} / {error.energy_ratio:.3f}"
                                         f" / {error.hot_blocks:.1%} / {error.dark_blocks:.1%}")

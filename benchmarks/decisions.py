@@ -4,7 +4,7 @@ For each scene (the suite's Cornell box, interior, outdoor, samurai monastery, a
 noise-textured floor with a wall) one Cycles one-bounce ground truth, then bakes that differ
 in one decision each, every one rendered with Cycles (and EEVEE where asked):
   decided     every decision made per scene (the default bake)
-  fixed       all done the thesis's fixed way (fixed_effects colour, reach, texels; shadows On)
+  fixed       all done the thesis's fixed way (fixed effects colour, reach, texels; shadows On)
   colour      the colour test at the thesis's fixed limit, the rest decided
   texels      every texel clustered, the rest decided
   reach       every light reaching the level's diagonal, none merged, the rest decided
@@ -37,7 +37,6 @@ import bpy
 
 import indirect_spotlights
 from indirect_spotlights.bake.evaluation import evaluate as ev
-from indirect_spotlights.bake.core.scene_decisions import fixed_effects
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.demo import scenes
 
@@ -129,11 +128,12 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
                 for variant in args.variants:
                     options = dict(VARIANTS[variant])
                     fixed = options.pop("fixed", ())
-                    bake = replace(BakeSettings(resolution=args.resolution), **options)
-                    with fixed_effects(*fixed):
-                        result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
-                                                    directory,
-                                                    eevee=eevee and variant in EEVEE_VARIANTS)
+                    bake = replace(BakeSettings(
+                        mode="thesis", resolution=args.resolution,
+                        fixed_effects=frozenset(fixed)), **options)
+                    result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
+                                                directory,
+                                                eevee=eevee and variant in EEVEE_VARIANTS)
                     row = _row(name, variant, result, truth)
                     if variant in found:  # the same bake again: keep the fastest times
                         for key in ("bake_s", "cluster_s", "cycles_render_s",

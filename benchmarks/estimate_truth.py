@@ -36,7 +36,7 @@ import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
 from recording import Recorder  # noqa: E402
 
-MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
+MODES = {"thesis": {"mode": "thesis"}, "thesis area": {"mode": "thesis", "light_model": "AREA"},
          "adaptive spot": {"mode": "adaptive"},
          "adaptive area": {"mode": "adaptive", "light_model": "AREA"}}
 

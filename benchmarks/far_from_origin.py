@@ -92,7 +92,7 @@ def lights_of(shift, engine, moved):
     builders.small_level(scene, shift)
     bpy.context.view_layer.update()
     rsm = rsm_of(scene, engine, 128, moved)
-    settings = BakeSettings(engine=engine, resolution=128)
+    settings = BakeSettings(mode="thesis", engine=engine, resolution=128)
     limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
     return drain(solve.clustered_steps(rsm, settings, limits), None).shifted(rsm.origin_m)
 

@@ -46,7 +46,7 @@ def _bake_and_render(temp, layer, bake_settings, truth, settings, directory):
 def run_scene(name: str, args) -> list[dict]:
     bpy.ops.wm.open_mainfile(filepath=os.path.join(args.suite, f"{name}.blend"))
     scene, layer = bpy.context.scene, bpy.context.view_layer.name
-    base = ev.EvaluateSettings(bake=BakeSettings(resolution=args.resolution),
+    base = ev.EvaluateSettings(bake=BakeSettings(mode="thesis", resolution=args.resolution),
                                image_px=args.size, truth_samples=args.samples,
                                light_samples=args.samples, eevee=False, light_noise=False,
                                texel_resolution=0)

@@ -29,7 +29,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 import occluded_levels  # noqa: E402
 from recording import Recorder  # noqa: E402
 
-MODES = {"thesis": {}, "thesis area": {"light_model": "AREA"},
+MODES = {"thesis": {"mode": "thesis"}, "thesis area": {"mode": "thesis", "light_model": "AREA"},
          "adaptive spots": {"mode": "adaptive"},
          "adaptive area": {"mode": "adaptive", "light_model": "AREA"}}
 HALF_X_M, HALF_Y_M, HEIGHT_M = 12.0, 5.0, 8.0

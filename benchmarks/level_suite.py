@@ -43,7 +43,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
-from indirect_spotlights.bake.core import estimate, landing, scene_decisions  # noqa: E402
+from indirect_spotlights.bake.core import estimate, landing  # noqa: E402
 from indirect_spotlights.bake.core import seen  # noqa: E402
 from indirect_spotlights.bake.core import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
@@ -76,7 +76,7 @@ METHODS = {
 }
 FIXED = {"draft": ("reach",), "thesis-draft": ("reach",), "spots-own": ("choice",),
          "area-own": ("choice",)}
-"""The decisions a method's bakes make the fixed way (scene_decisions.fixed_effects)."""
+"""The decisions a method's bakes make the fixed way (BakeSettings.fixed_effects)."""
 DEFAULT_METHODS = ("thesis", "spots", "area", "texel")
 DARK = ("nave", "hall", "basilica", "castle")
 """Closed buildings whose lit share is small: hundreds of lights near their surfaces make
@@ -168,10 +168,10 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
             print(f"{name}: truth in {time.perf_counter() - tick:.1f} s, noise "
                   f"{truth.noise.block_relative_l1:.1%}", flush=True)
             for method in args.methods:
-                bake = BakeSettings(resolution=args.resolution, **METHODS[method])
+                bake = BakeSettings(resolution=args.resolution, **METHODS[method],
+                                    fixed_effects=frozenset(FIXED.get(method, ())))
                 sight: list[dict] = []
-                with measured_sight(sight), \
-                        scene_decisions.fixed_effects(*FIXED.get(method, ())):
+                with measured_sight(sight):
                     result = ev.bake_and_render(temp, layer.name, bake, truth, settings,
                                                 directory, eevee=False)
                 results[method] = result

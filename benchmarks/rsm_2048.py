@@ -115,7 +115,7 @@ def main():
         shutil.rmtree(directory, ignore_errors=True)
     print(f"{rsm.texel_count} lit texels of {args.resolution ** 2}", flush=True)
 
-    settings = BakeSettings(resolution=args.resolution)
+    settings = BakeSettings(mode="thesis", resolution=args.resolution)
     limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
     radius = int(round(solve.TEXTURE_SMOOTHING_FRACTION * limits.distance_m / rsm.texel_size_m))
     with Stage(f"texture smoothing (radius {radius} texels)"):

@@ -109,7 +109,7 @@ def blender_rows(sizes, repeat):
     for size in sizes:
         seconds, peak, rsm = timed(
             lambda: capture.capture(scene, layer, corners, sun, size, "CYCLES"), repeat)
-        settings = BakeSettings(resolution=size)
+        settings = BakeSettings(mode="thesis", resolution=size)
         limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
         cluster_s, cluster_peak, lights = timed(
             lambda: drain(solve.clustered_steps(rsm, settings, limits), None), repeat)
@@ -130,10 +130,11 @@ def blender_rows(sizes, repeat):
     print(f"\nemission of {count} lights: first {first:.3f} s, re-bake {again:.3f} s, "
           f"clear {clear:.3f} s")
 
-    bake(bpy.context, BakeSettings(resolution=150))  # warm, as in a batch of many files
+    bake(bpy.context, BakeSettings(
+        mode="thesis", resolution=150))  # warm, as in a batch of many files
     runs = []
     for _ in range(repeat):
-        report = bake(bpy.context, BakeSettings(resolution=150))
+        report = bake(bpy.context, BakeSettings(mode="thesis", resolution=150))
         runs.append(report.seconds)
     best = min(runs, key=lambda seconds: seconds["total"])
     print(f"\nfull bake, Cornell box at 150² ({report.texels} lit texels -> {report.lights} "

@@ -94,43 +94,33 @@ def build_parser() -> argparse.ArgumentParser:
 _SCENE = "default: the scene's setting"
 
 
-def _add_bake_setting_options(bake) -> None:
-    """The options that change one of the scene's settings; None where not given."""
-    bake.add_argument("--sun", help=f"bake only this sun (object name; '' for every sun "
-                                    f"that renders; {_SCENE})")
-    bake.add_argument("--engine", choices=("cycles", "eevee"), help=f"capture engine ({_SCENE})")
-    bake.add_argument("--resolution", type=int,
-                      help=f"texels along the RSM's longer side ({_SCENE})")
-    bake.add_argument("--mode", choices=("thesis", "texel", "adaptive"),
-                      help=f"clustered (thesis), one light per texel, or adaptive ({_SCENE})")
-    _add_light_model_options(bake, from_scene=True)
-    for name, text in (("distance", "texels farther apart (m) never share a light"),
-                       ("direction", "largest 1 - cos(angle) between normals of one light"),
-                       ("color", "largest distance between normalised RGB of one light"),
-                       ("depth", "largest offset (m) along the normal within one light")):
-        bake.add_argument(f"--{name}", type=float,
-                          help=f"matching limit: {text} ({_SCENE})")
-    bake.add_argument("--intensity", type=float,
-                      help=f"bounce intensity multiplier ({_SCENE})")
-    bake.add_argument("--budget", type=int,
-                      help=f"most generated lights, 0 for no limit ({_SCENE})")
-    bake.add_argument("--shadows", choices=("on", "off", "auto"),
-                      help=f"shadows of the generated lights ({_SCENE})")
-    bake.add_argument("--max-bounces", type=int,
-                      help=f"bounces of sun light to bake, 1 for the first only ({_SCENE})")
-    bake.add_argument("--bounce-threshold", type=float,
-                      help=f"simulate a further bounce only above this fraction of the first "
-                           f"bounce's light ({_SCENE})")
-    bake.add_argument("--drop-outside", action=argparse.BooleanOptionalAction,
-                      help=f"leave out (or keep) sun-lit surfaces that can light nothing "
-                           f"inside the level ({_SCENE})")
-    bake.add_argument("--diffuse-only", action=argparse.BooleanOptionalAction,
-                      help=f"keep the lights out of glossy reflections and volumes (or let "
-                           f"them in) ({_SCENE})")
-    bake.add_argument("--volume", metavar="OBJECT",
-                      help="bake only what lies within this object's bounds (an empty or a "
-                           "box hidden for render); '' for the whole level, strays far from "
-                           f"it left out ({_SCENE})")
+def _add_bake_setting_options(parser, leave_out: tuple[str, ...] = ()) -> None:
+    """One option for each row of the table of settings (setting_table.BAKE), with its
+    tooltip as help; None where not given (the scene's stored setting is kept). Choices are
+    given in lower case; --lights-for game|render is the light model by its use."""
+    from ..bake.core import setting_table
+
+    for entry in setting_table.BAKE:
+        if not entry.flag or entry.name in leave_out:
+            continue
+        if entry is setting_table.LIGHT_MODEL:
+            _add_light_model_options(parser, entry)
+            continue
+        options = {"dest": entry.name, "default": None,
+                   "help": _help(f"{entry.tooltip} ({_SCENE})")}
+        if entry.choices:
+            options["choices"] = tuple(choice.word for choice in entry.choices)
+        elif isinstance(entry.default, bool):
+            options["action"] = argparse.BooleanOptionalAction
+        elif isinstance(entry.default, str):
+            options["metavar"] = "OBJECT"
+        else:
+            options["type"] = type(entry.default)
+        parser.add_argument(entry.flag, **options)
+
+
+def _help(text: str) -> str:
+    return text.replace("%", "%%")  # argparse formats help with %
 
 
 LIGHTS_FOR = {"game": "spot", "render": "area"}
@@ -144,62 +134,36 @@ class _LightsFor(argparse.Action):
         setattr(namespace, self.dest, LIGHTS_FOR[value])
 
 
-def _add_light_model_options(parser, from_scene: bool) -> None:
-    """--lights-for (or --light-model) and --error-target: the scene's settings where not
-    given (bake), or spot and 0 (evaluate)."""
+def _add_light_model_options(parser, entry) -> None:
+    """--lights-for game|render, or --light-model spot|area: the same setting."""
     model = parser.add_mutually_exclusive_group()
-    model.add_argument("--lights-for", dest="light_model", choices=tuple(LIGHTS_FOR),
-                       action=_LightsFor, default=None if from_scene else "spot",
-                       help=f"game: spot lights, which export to glTF and game engines; "
-                            f"render: area lights, closest to Cycles' bounce in Blender's "
-                            f"renders ({_SCENE if from_scene else 'default: game'})")
-    model.add_argument("--light-model", choices=tuple(LIGHTS_FOR.values()),
-                       default=None if from_scene else "spot",
+    model.add_argument("--lights-for", dest=entry.name, choices=tuple(LIGHTS_FOR),
+                       action=_LightsFor, default=None,
+                       help=_help(f"{entry.tooltip}: game (spot lights: glTF and game "
+                                  f"engines) or render (area lights: Blender's renders) "
+                                  f"({_SCENE})"))
+    model.add_argument(entry.flag, dest=entry.name, default=None,
+                       choices=tuple(choice.word for choice in entry.choices),
                        help="the same by the lights' kind: spot (game) or area (render)")
-    parser.add_argument("--error-target", type=float, default=None if from_scene else 0.0,
-                        help=f"adaptive mode: stop adding lights once the estimated error "
-                             f"against one light per texel is this fraction, 0 spends the "
-                             f"budget ({_SCENE if from_scene else 'default: 0'})")
 
 
 def _add_evaluate_parser(commands) -> None:
+    from ..bake.core import setting_table
+
     evaluate = commands.add_parser(
         "evaluate", help="measure a bake against Cycles' one-bounce ground truth (saves nothing)")
     evaluate.add_argument("input", nargs="?", help="the .blend to evaluate (default: the open file)")
     evaluate.add_argument("--json", help="write every figure (JSON) here")
     evaluate.add_argument("--images", help="write the pictures (PNG) into this folder")
-    # The bake evaluated is the one `bake` (and the panel's Evaluate) would make: the
-    # scene's settings, changed by the options given.
-    evaluate.add_argument("--engine", choices=("cycles", "eevee"),
-                          help=f"capture engine of the bake ({_SCENE})")
-    evaluate.add_argument("--resolution", type=int,
-                          help=f"RSM texels along the longer side ({_SCENE})")
-    evaluate.add_argument("--mode", choices=("thesis", "texel", "adaptive"),
-                          help=f"clustering: thesis (Clustered), texel, adaptive ({_SCENE})")
-    _add_light_model_options(evaluate, from_scene=True)
-    evaluate.add_argument("--budget", type=int,
-                          help=f"most lights of the evaluated bake, 0 for no limit ({_SCENE})")
-    evaluate.add_argument("--sun", help="evaluate only this sun (object name)")
     evaluate.add_argument("--scene", default="", help="scene to evaluate (default: the active one)")
-    for name in _LIMIT_OPTIONS:
-        evaluate.add_argument(f"--{name}", type=float, help=f"matching limit ({_SCENE})")
-    evaluate.add_argument("--size", type=int, default=128,
-                          help="camera image pixels along the longer side (default 128)")
-    evaluate.add_argument("--samples", type=int, default=256,
-                          help="Cycles samples of the ground truth and the lights (default 256)")
-    evaluate.add_argument("--eevee-samples", type=int, default=16)
+    # The bake evaluated is the one `bake` (and the panel's Evaluate) would make: the
+    # scene's settings, changed by the options given; --bounces sets its max bounces.
+    _add_bake_setting_options(evaluate, leave_out=("max_bounces",))
+    for entry in setting_table.EVALUATE:
+        default = "the bake's own" if entry.default is None else entry.default
+        evaluate.add_argument(entry.flag, dest=entry.name, type=int, default=entry.default,
+                              help=_help(f"{entry.tooltip} (default: {default})"))
     evaluate.add_argument("--no-eevee", action="store_true", help="skip the EEVEE render")
-    evaluate.add_argument("--eevee-max-lights", type=int, default=4096,
-                          help="skip the EEVEE render of bakes with more lights (default 4096, "
-                               "EEVEE's limit; on software GL hundreds of lights are slow)")
-    evaluate.add_argument("--texel-resolution", type=int, default=None,
-                          help="RSM resolution of the one-light-per-texel reference "
-                               "(default: --resolution; 0 skips it)")
-    evaluate.add_argument("--bounces", type=int, default=1,
-                          help="diffuse bounces of the ground truth (Cycles DiffInd with this "
-                               "many), and the bake's max bounces (default 1)")
-    evaluate.add_argument("--bounce-threshold", type=float,
-                          help=f"the bake's threshold for simulating a further bounce ({_SCENE})")
     evaluate.add_argument("--no-light-noise", action="store_true",
                           help="render the Cycles lights once (no noise figure for them)")
 
@@ -424,34 +388,24 @@ def _scene(args):
     return scene
 
 
-# The options that change a bake setting (argparse dest: BakeSettings field), and those of
-# them whose lower-case choices are upper-case in the settings.
-_SETTING_OPTIONS = {"sun": "sun_name", "engine": "engine", "resolution": "resolution",
-                    "mode": "mode", "light_model": "light_model", "error_target": "error_target",
-                    "intensity": "bounce_intensity", "budget": "light_budget",
-                    "shadows": "shadows", "max_bounces": "max_bounces",
-                    "bounce_threshold": "bounce_threshold", "drop_outside": "drop_outside",
-                    "diffuse_only": "diffuse_only", "volume": "volume_name"}
-_LIMIT_OPTIONS = {"distance": "distance_m", "direction": "direction", "color": "color",
-                  "depth": "depth_m"}
-_UPPER_CASE = ("engine", "light_model", "shadows")
-
-
 def _bake_settings(args, scene):
     """The scene's stored settings, as the panel's button bakes them, changed by the options
-    given."""
+    given (each option's dest is its setting's name in the table)."""
+    from ..bake.core import setting_table
     from ..bake.core.errors import BakeError
 
-    def given(options: dict) -> dict:  # evaluate has only some of the options
-        values = {option: getattr(args, option, None) for option in options}
-        return {options[option]: value.upper() if option in _UPPER_CASE else value
-                for option, value in values.items() if value is not None}
-
+    given = {}
+    for entry in setting_table.BAKE:
+        value = getattr(args, entry.name, None)  # evaluate lacks some of the options
+        if value is not None:
+            given[entry.name] = (value.upper() if entry.choices and value.upper() in entry.values
+                                 else value)
+    limits = {name: given.pop(name) for name in list(given)
+              if setting_table.setting(name).group == "limits"}
     stored = scene.indirect_spotlights.to_bake_settings()
     try:
-        limits = dataclasses.replace(stored.limits, **given(_LIMIT_OPTIONS))
-        return dataclasses.replace(stored, limits=limits,
-                                   **given(_SETTING_OPTIONS)).validated()
+        return dataclasses.replace(stored, limits=dataclasses.replace(stored.limits, **limits),
+                                   **given).validated()
     except (ValueError, BakeError) as error:
         raise _CommandError(str(error), EXIT_USAGE) from error
 

@@ -27,7 +27,7 @@ def _settings(args, scene):
     try:
         return EvaluateSettings(
             bake=bake.validated(), bounces=args.bounces,
-            image_px=args.size, truth_samples=args.samples, light_samples=args.samples,
+            image_px=args.image_px, truth_samples=args.samples, light_samples=args.samples,
             eevee=not args.no_eevee, eevee_samples=args.eevee_samples,
             eevee_max_lights=args.eevee_max_lights,
             texel_resolution=args.texel_resolution,

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import bpy
-from bpy.props import IntProperty
 
 from ..bake.evaluation.evaluate import EvaluateSettings, evaluate_steps
+from ..properties import scene_has_sun
+from ..properties.table_properties import table_property
 from .bake import _BakeOperator
 
 
@@ -22,15 +23,16 @@ class INDIRECT_SPOTLIGHTS_OT_evaluate(_BakeOperator, bpy.types.Operator):
     bl_options = {"REGISTER"}
 
     # Not SKIP_SAVE: Blender gives the dialog the last values chosen (_run_modal).
-    image_px: IntProperty(name="Image Size", default=96, min=8, max=1024,
-                          description="Pixels along the longer side of the camera images")
-    samples: IntProperty(name="Samples", default=128, min=1, max=4096,
-                         description="Cycles samples of the ground truth and the lights")
+    image_px: table_property("image_px")
+    samples: table_property("samples")
 
     @classmethod
     def poll(cls, context):
         if context.scene is None or context.scene.camera is None:
             cls.poll_message_set("Needs a scene camera: Evaluate renders the level from it")
+            return False
+        if not scene_has_sun(context.scene):
+            cls.poll_message_set("Needs a sun lamp: Evaluate measures its bounce light")
             return False
         return True
 

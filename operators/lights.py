@@ -5,9 +5,21 @@ from __future__ import annotations
 import bpy
 
 from ..bake.blender.emit import generated_lights, record_visibility, remove_generated
+from ..properties import has_generated_lights
 
 
-class INDIRECT_SPOTLIGHTS_OT_clear(bpy.types.Operator):
+class _OnGeneratedLights:
+    """Enabled only where the scene has generated lights to act on."""
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or not has_generated_lights(context.scene):
+            cls.poll_message_set("No bounce lights in this scene: bake first")
+            return False
+        return True
+
+
+class INDIRECT_SPOTLIGHTS_OT_clear(_OnGeneratedLights, bpy.types.Operator):
     """Delete every generated bounce light in this scene, kept ones too, and forget what was
     deleted"""
 
@@ -16,10 +28,6 @@ class INDIRECT_SPOTLIGHTS_OT_clear(bpy.types.Operator):
     bl_description = ("Delete every generated bounce light in this scene, kept ones too, and "
                       "forget what was deleted")
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        return context.scene is not None
 
     def execute(self, context):
         removed = remove_generated(context.scene)
@@ -34,7 +42,7 @@ def _of_sun(context, sun_name: str):
                                 and ob.indirect_spotlight.sun.name == sun_name)]
 
 
-class INDIRECT_SPOTLIGHTS_OT_select(bpy.types.Operator):
+class INDIRECT_SPOTLIGHTS_OT_select(_OnGeneratedLights, bpy.types.Operator):
     """Select the generated lights (of one sun, or all)"""
 
     bl_idname = "indirect_spotlights.select"
@@ -57,7 +65,7 @@ class INDIRECT_SPOTLIGHTS_OT_select(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class INDIRECT_SPOTLIGHTS_OT_show(bpy.types.Operator):
+class INDIRECT_SPOTLIGHTS_OT_show(_OnGeneratedLights, bpy.types.Operator):
     """Show or hide the generated lights in the viewport and in renders"""
 
     bl_idname = "indirect_spotlights.show"
@@ -66,11 +74,24 @@ class INDIRECT_SPOTLIGHTS_OT_show(bpy.types.Operator):
 
     show: bpy.props.BoolProperty(name="Show", default=True)
     sun: bpy.props.StringProperty(name="Sun", description="Only this sun's lights; empty: all")
+    solo: bpy.props.BoolProperty(
+        name="Solo", default=False,
+        description="Show only this sun's lights and hide the other suns' bounce lights")
+
+    @classmethod
+    def description(cls, context, properties):
+        whose = f"{properties.sun}'s" if properties.sun else "every"
+        if properties.solo:
+            return f"Show only {whose} bounce lights, in the viewport and in renders"
+        verb = "Show" if properties.show else "Hide"
+        return f"{verb} {whose} bounce lights in the viewport and in renders"
 
     def execute(self, context):
-        lights = _of_sun(context, self.sun)
+        shown = set(_of_sun(context, self.sun))
+        lights = generated_lights(context.scene) if self.solo else shown
         for ob in lights:
-            ob.hide_set(not self.show)
-            ob.hide_render = not self.show
+            visible = ob in shown if self.solo else self.show
+            ob.hide_set(not visible)
+            ob.hide_render = not visible
             record_visibility(ob)  # hiding them all is no edit: re-bakes replace them
         return {"FINISHED"}

@@ -17,21 +17,16 @@ from bpy.app.handlers import persistent
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty,
                        IntProperty, PointerProperty, StringProperty)
 
-from ..bake.core import bounce
-from ..bake.blender import emit, live, render_scene
+from ..bake.core import setting_table
+from ..bake.blender import emit, live, preview, render_scene
 from ..bake.core.matching import MatchLimits
 from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
+from .table_properties import enum_items, table_property
 
-_DEFAULT_LIMITS = MatchLimits()
-_MODE_ITEMS = [("adaptive", "Adaptive", "Spends the light budget (2% of the samples if 0) where "
-                                        "the bounce light is least faithful: the best lights "
-                                        "for the count, spots or area lights"),
-               ("thesis", "Clustered", "The method this add-on started from: "
-                                       "groups neighboring surfaces that face the same way "
-                                       "and share a color into few lights"),
-               ("texel", "Reference", "One light for every sample of the sun's view: the most "
-                                      "faithful, and tens of thousands of lights")]
+_MODE_ITEMS = enum_items(setting_table.MODE)
+_SUN, _VOLUME = setting_table.setting("sun_name"), setting_table.setting("volume_name")
+_LIMIT_NAMES = tuple(entry.name for entry in setting_table.BAKE if entry.group == "limits")
 _HIDDEN = {"HIDDEN"}  # a record of the bake or the evaluation, not a setting
 
 
@@ -52,6 +47,14 @@ def _sun_intensity_changed(_self, _context) -> None:
         emit.apply_intensity(scene)
 
 
+def _preview_changed(self, _context) -> None:
+    scene = self.id_data
+    if self.preview_bounce:
+        preview.switch_on(scene)
+    else:
+        preview.switch_off(scene)
+
+
 def _preset_changed(self, _context) -> None:
     presets.apply(self)
 
@@ -67,7 +70,8 @@ def _direction_degrees(self) -> float:
 
 def _set_direction_degrees(self, degrees: float) -> None:
     # The bake, the presets and the command line read `direction` (1 - cos of the angle).
-    self.direction = min(max(1.0 - math.cos(math.radians(degrees)), _MIN_DIRECTION), 2.0)
+    self.direction = min(max(1.0 - math.cos(math.radians(degrees)), setting_table.MIN_LIMIT),
+                         setting_table.setting("direction").high)
 
 
 def _keep_changed(self, context) -> None:
@@ -83,9 +87,6 @@ def _keep_changed(self, context) -> None:
     elif key in counted.kept:
         _note(counted, self.id_data)  # still kept if edited by hand
     _write_counts(scene.indirect_spotlights, counted)
-
-
-_MIN_DIRECTION = 1e-6
 
 
 class IndirectSpotlightsSource(bpy.types.PropertyGroup):
@@ -122,115 +123,43 @@ class IndirectSpotlightsSun(bpy.types.PropertyGroup):
 class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     """Bake settings of a scene, and the last bake's figures."""
 
-    sun: PointerProperty(
-        name="Sun", type=bpy.types.Object, poll=_is_sun,
-        description="The sun lamp whose light bounces; empty bakes every sun that renders")
-    volume: PointerProperty(
-        name="Bake Volume", type=bpy.types.Object, poll=_is_volume,
-        description="Only what lies inside this empty or box (hidden for render) gets bounce "
-                    "lights; what lies outside still casts shadows. Empty: the whole level, "
-                    "leaving out stray objects far from it")
-    engine: EnumProperty(
-        name="Capture Engine",
-        items=[("CYCLES", "Cycles", "Exact positions; fast on the CPU"),
-               ("EEVEE", "EEVEE", "The engine artists preview in; positions from depth")],
-        default="CYCLES",
-        description="The engine that renders the sun's view of the level for the bake")
-    resolution: IntProperty(
-        name="Resolution", default=256, min=8, max=8192, soft_max=2048,
-        update=_quality_changed,
-        description="How finely the sun's view samples the level (samples along its longer "
-                    "side): finer finds smaller surfaces and makes more lights; bake time "
-                    "grows with its square")
+    sun: PointerProperty(type=bpy.types.Object, poll=_is_sun, name=_SUN.label,
+                         description=_SUN.tooltip)
+    volume: PointerProperty(type=bpy.types.Object, poll=_is_volume, name=_VOLUME.label,
+                            description=_VOLUME.tooltip)
+    engine: table_property("engine")
+    resolution: table_property("resolution", update=_quality_changed)
     preset: EnumProperty(
         name="Preset", items=presets.ITEMS, default="MEDIUM", update=_preset_changed,
         description="Bake quality: resolution and matching together; Custom leaves them to "
                     "you")
-    mode: EnumProperty(
-        name="Mode",
-        items=_MODE_ITEMS, default="adaptive",
-        description="How the bounce light becomes lights")
-    light_model: EnumProperty(
-        name="Lights For",
-        items=[("SPOT", "Game Engine", "Spot lights (180° spots just off their surfaces): "
-                                       "they export to glTF and game engines"),
-               ("AREA", "Blender Renders", "Area lights as large as the surfaces they stand "
-                                           "for: the closest to Cycles' own bounce in "
-                                           "Blender's renders; glTF has no area lights")],
-        default="SPOT",
-        description="Where the bounce lights will be used: spot lights for a game engine, "
-                    "area lights for Blender's renders")
-    diffuse_only: BoolProperty(
-        name="Diffuse Only", default=True,
-        description="Bounce lights light only diffuse surfaces: no sharp highlights on glossy "
-                    "floors, no glow in fog")
-    error_target: FloatProperty(
-        name="Error Target", default=0.0, min=0.0, max=0.99, subtype="FACTOR",
-        description="Adaptive mode: stop adding lights once the estimated error is this low; "
-                    "0 spends the whole budget")
-    distance_m: FloatProperty(
-        name="Distance", default=_DEFAULT_LIMITS.distance_m, min=1e-6, unit="LENGTH",
-        update=_quality_changed,
-        description="Surfaces farther apart than this never share a light: smaller keeps the "
-                    "light local, with more lights. The bake keeps it between 8 samples and "
-                    "half the level's size (scaling Depth with it), so tiny and huge levels "
-                    "stay sensible")
-    direction: FloatProperty(
-        name="Direction (1 - cos)", default=_DEFAULT_LIMITS.direction, min=_MIN_DIRECTION,
-        max=2.0, update=_quality_changed,
-        description="The direction limit as the bake and the command line read it: 1 - cos "
-                    "of the largest angle between surfaces that share a light (the panel "
-                    "shows the angle)")
+    mode: table_property("mode")
+    light_model: table_property("light_model")
+    diffuse_only: table_property("diffuse_only")
+    error_target: table_property("error_target")
+    distance_m: table_property("distance_m", update=_quality_changed)
+    direction: table_property("direction", update=_quality_changed)
     direction_deg: FloatProperty(
         name="Direction", min=0.1, max=180.0, soft_max=90.0, precision=1, step=100,
         get=_direction_degrees, set=_set_direction_degrees,
-        description="Surfaces turned further apart than this angle (degrees) never share a "
-                    "light: smaller keeps corners and curves distinct, with more lights")
-    color: FloatProperty(
-        name="Color", default=_DEFAULT_LIMITS.color, min=1e-6, max=2.0,
-        update=_quality_changed,
-        description="Surfaces whose colors differ more than this never share a light: "
-                    "smaller keeps color bleeding distinct, with more lights")
-    depth_m: FloatProperty(
-        name="Depth", default=_DEFAULT_LIMITS.depth_m, min=1e-6, unit="LENGTH",
-        update=_quality_changed,
-        description="Surfaces offset more than this along the way they face never share a "
-                    "light: keeps steps, shelves and surfaces in front of each other apart. "
-                    "Scaled with Distance when the bake keeps that in range")
-    bounce_intensity: FloatProperty(
-        name="Bounce Intensity", default=1.0, min=0.0, soft_max=4.0, update=_intensity_changed,
-        description="Brightens or dims every bounce light at once (as Godot's indirect "
-                    "energy); no re-bake needed")
-    light_budget: IntProperty(
-        name="Light Budget", default=0, min=0, soft_max=4096,
-        description="Most bounce lights in the scene, kept ones included; 0 for no limit "
-                    "(Adaptive: 2% of the samples). Clustered merges the faintest lights "
-                    "into their neighbors, Adaptive adds lights where the bounce light is "
-                    "least faithful; both keep the total light")
-    shadows: EnumProperty(
-        name="Shadows",
-        items=[("ON", "On", "Every bounce light casts shadows: slowest, no leaks"),
-               ("OFF", "Off", "No bounce light casts shadows: fastest, light leaks through "
-                              "walls"),
-               ("AUTO", "Automatic", "Shadows only for the lights whose light would otherwise "
-                                     "pass through walls, pillars or floors")],
-        default="AUTO",
-        description="Which bounce lights cast shadows")
-    max_bounces: IntProperty(
-        name="Max Bounces", default=1, min=1, max=bounce.MAX_BOUNCES,
-        description="How many times sunlight bounces: 1 bakes the first bounce only. Each "
-                    "further bounce lights the level from the previous bounce's lights, and "
-                    "is simulated only where it adds more than the threshold")
-    bounce_threshold: FloatProperty(
-        name="Bounce Threshold", default=bounce.DEFAULT_THRESHOLD, min=0.0, max=1.0,
-        subtype="FACTOR",
-        description="Simulate a further bounce only where its estimated light exceeds this "
-                    "share of the first bounce's (from the surfaces' colors and how enclosed "
-                    "the lit area is)")
-    drop_outside: BoolProperty(
-        name="Drop Outside", default=False,
-        description="Leave out sunlit surfaces that can light nothing inside the level (a "
-                    "roof's top under open sky): fewer lights; their light is lost")
+        description="Surfaces turned further apart than this angle never share a light, "
+                    "which keeps corners and curves distinct")
+    color: table_property("color", update=_quality_changed)
+    depth_m: table_property("depth_m", update=_quality_changed)
+    bounce_intensity: table_property("bounce_intensity", update=_intensity_changed)
+    light_budget: table_property("light_budget")
+    shadows: table_property("shadows")
+    max_bounces: table_property("max_bounces")
+    bounce_threshold: table_property("bounce_threshold")
+    drop_outside: table_property("drop_outside")
+    preview_bounce: BoolProperty(
+        name="Preview Baked Bounce", default=False, update=_preview_changed,
+        description="Render with the bounce lights in place of the renderer's own bounce, "
+                    "which would add the same light twice; off puts your settings back")
+    preview_saved: StringProperty(
+        default="", options=_HIDDEN,
+        description="The render settings Preview Baked Bounce changed, and their values "
+                    "before (JSON)")
     collection: PointerProperty(
         name="Collection", type=bpy.types.Collection,
         description="The collection that holds the bounce lights")
@@ -332,17 +261,13 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
     counted: BoolProperty(name="Counted", default=False, options=_HIDDEN)
 
     def to_bake_settings(self) -> BakeSettings:
-        return BakeSettings(
-            sun_name=self.sun.name if self.sun else "", engine=self.engine,
-            resolution=self.resolution, mode=self.mode,
-            limits=MatchLimits(distance_m=self.distance_m, direction=self.direction,
-                               color=self.color, depth_m=self.depth_m),
-            bounce_intensity=self.bounce_intensity, light_budget=self.light_budget,
-            shadows=self.shadows, max_bounces=self.max_bounces,
-            bounce_threshold=self.bounce_threshold, drop_outside=self.drop_outside,
-            light_model=self.light_model, diffuse_only=self.diffuse_only,
-            error_target=self.error_target,
-            volume_name=self.volume.name if self.volume else "")
+        """The core's settings from these properties, one for each row of the table."""
+        values = {"sun_name": self.sun.name if self.sun else "",
+                  "volume_name": self.volume.name if self.volume else ""}
+        for entry in setting_table.BAKE:
+            values.setdefault(entry.name, getattr(self, entry.name, None))
+        limits = {name: values.pop(name) for name in _LIMIT_NAMES}
+        return BakeSettings(limits=MatchLimits(**limits), **values)
 
     def store_report(self, report: BakeReport) -> None:
         """Keep a finished bake's figures for the panel, and count the scene's lights."""
@@ -414,8 +339,8 @@ class IndirectSpotlightTag(bpy.types.PropertyGroup):
                          description="The sun whose bounce this light carries")
     flux_w: FloatVectorProperty(name="Flux", size=3, subtype="COLOR", soft_max=1.0,
                                 description="The light it carries, W per RGB channel")
-    texel_count: IntProperty(name="Samples", default=0,
-                             description="How many samples of the sun's view it stands for")
+    texel_count: IntProperty(name="Texels", default=0,
+                             description="How many texels of the sun's view it stands for")
     area_m2: FloatProperty(name="Area", default=0.0, unit="AREA",
                            description="The surface area it stands for")
     bounce: IntProperty(name="Bounce", default=1,
@@ -501,6 +426,18 @@ def _note(counted: _Counted, ob: bpy.types.Object) -> None:
 def _write_counts(settings, counted: _Counted) -> None:
     _put(settings, "kept_count", len(counted.kept))
     _put(settings, "uncut_count", len(counted.uncut))
+
+
+def has_generated_lights(scene: bpy.types.Scene) -> bool:
+    """Whether the scene may hold generated lights, cheaply enough for a poll: the stored
+    count, unless the lights' collection changed size since it was counted (a bake that
+    did not store its report, a light deleted by hand)."""
+    settings = scene.indirect_spotlights
+    if settings.light_count > 0:
+        return True
+    if settings.collection is None:  # never baked here: no lights of its own
+        return False
+    return not settings.counted or settings.counted_members != _members_now(settings)
 
 
 def recheck_lights(scene: bpy.types.Scene, lights) -> None:

@@ -48,7 +48,7 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     assert again.lights == report.lights and again.estimated_error == report.estimated_error
     assert [tuple(ob.location) for ob in _lights(cornell)] == first
     # The thesis's clusters at the same resolution are estimated far worse.
-    thesis = bake(bpy.context, BakeSettings(resolution=64))
+    thesis = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     assert thesis.estimated_error > 1.5 * report.estimated_error
     cornell.indirect_spotlights.store_report(report)
     assert cornell.indirect_spotlights.last_estimated_error == pytest.approx(
@@ -129,9 +129,9 @@ def test_a_room_lit_through_a_window_is_baked_where_its_light_lands(addon):
 
 
 def test_bad_model_and_target_are_refused(cornell):
-    with pytest.raises(BakeError, match="unknown light model"):
-        bake(bpy.context, BakeSettings(light_model="CONE"))
-    with pytest.raises(BakeError, match="error target"):
+    with pytest.raises(BakeError, match="Lights For: unknown choice"):
+        bake(bpy.context, BakeSettings(mode="thesis", light_model="CONE"))
+    with pytest.raises(BakeError, match="Error Target"):
         bake(bpy.context, BakeSettings(mode="adaptive", error_target=1.5))
     assert not emit.generated_lights(cornell)
 

@@ -37,7 +37,7 @@ def cornell_two_bounces(addon):
     tests that only read it)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = cornell_box.build()
-    report = bake(bpy.context, BakeSettings(resolution=48, max_bounces=2))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=48, max_bounces=2))
     return scene, report
 
 
@@ -85,7 +85,7 @@ def test_bounce_lights_belong_to_their_sun_and_follow_its_intensity(cornell_two_
 def test_open_ground_plane_decides_not_to_simulate_bounce_2_and_says_so(empty_scene):
     builders.plane(empty_scene, "Ground", size=20.0, rgb=(0.8, 0.8, 0.8))
     builders.sun(empty_scene, direction=(0.3, 0.2, -0.9))
-    report = bake(bpy.context, BakeSettings(resolution=32, max_bounces=3))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32, max_bounces=3))
     assert [(d["effect"], d["decided"]) for d in _bounce_decisions(report)] == [
         ("bounce 2", "skipped"), ("bounce 3", "skipped")]
     figures = _bounce_decisions(report)[0]["figures"]
@@ -98,20 +98,22 @@ def test_open_ground_plane_decides_not_to_simulate_bounce_2_and_says_so(empty_sc
 def test_a_rebake_with_one_bounce_removes_the_bounce_lights_and_clear_removes_all(
         empty_scene):
     scene = cornell_box.build()
-    bake(bpy.context, BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0))
+    bake(bpy.context, BakeSettings(
+        mode="thesis", resolution=32, max_bounces=2, bounce_threshold=0.0))
     assert 2 in _by_bounce(scene)
     records = {source.bounce for source in scene.indirect_spotlights.sources}
     assert records == {1, 2}
-    report = bake(bpy.context, BakeSettings(resolution=32))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     assert set(_by_bounce(scene)) == {1} and _bounce_decisions(report) == []
-    bake(bpy.context, BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0))
+    bake(bpy.context, BakeSettings(
+        mode="thesis", resolution=32, max_bounces=2, bounce_threshold=0.0))
     assert emit.remove_generated(scene) > 0
     assert emit.generated_lights(scene) == [] and len(scene.indirect_spotlights.sources) == 0
 
 
 def test_a_kept_bounce_2_light_survives_a_rebake_and_is_not_doubled(empty_scene):
     scene = cornell_box.build()
-    settings = BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0)
+    settings = BakeSettings(mode="thesis", resolution=32, max_bounces=2, bounce_threshold=0.0)
     bake(bpy.context, settings)
     strongest = max(_by_bounce(scene)[2], key=lambda ob: max(ob.indirect_spotlight.flux_w))
     strongest.indirect_spotlight.keep = True
@@ -127,10 +129,10 @@ def test_a_kept_bounce_2_light_survives_a_rebake_and_is_not_doubled(empty_scene)
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("max_bounces", 0, "max bounces 0 is out of range"),
-    ("max_bounces", 5, "max bounces 5 is out of range"),
-    ("bounce_threshold", -0.1, "bounce threshold -0.1 must be 0..1"),
-    ("bounce_threshold", float("nan"), "bounce threshold nan must be 0..1"),
+    ("max_bounces", 0, "Max Bounces 0 is out of range"),
+    ("max_bounces", 5, "Max Bounces 5 is out of range"),
+    ("bounce_threshold", -0.1, "Bounce Threshold -0.1 is out of range 0..1"),
+    ("bounce_threshold", float("nan"), "Bounce Threshold nan must be a finite number"),
 ])
 def test_bad_bounce_settings_fail_clearly(field, value, message):
     with pytest.raises(BakeError, match=message):
@@ -150,7 +152,7 @@ def test_the_command_line_takes_the_bounce_settings(empty_scene, tmp_path, capsy
     assert cli.run(["bake", path, "--output", output, "--max-bounces", "7"],
                    open_file=True) == cli.EXIT_USAGE
     assert capsys.readouterr().err.strip().splitlines() == [
-        "indirect_spotlights: error: max bounces 7 is out of range 1..4"]
+        "indirect_spotlights: error: Max Bounces 7 is out of range 1..4"]
 
 
 def test_the_panel_settings_reach_the_bake(empty_scene):
@@ -179,7 +181,7 @@ def test_evaluate_with_two_bounces_compares_with_a_two_bounce_truth(empty_scene,
     # 1.28 with the level framed edge-on, the same 11.7 W of bounce-2 flux in both.
     assert 0.7 < data["baked"]["cycles"]["error"]["energy_ratio"] < 1.4
     assert cli.execute_cli(["evaluate", "--json", str(report), "--bounces", "0"]) == 2
-    assert "max bounces 0 is out of range" in capsys.readouterr().err
+    assert "Max Bounces 0 is out of range" in capsys.readouterr().err
 
 
 def _closed_box(scene, albedo=0.5):

@@ -174,7 +174,7 @@ def test_sun_below_the_horizon_fails_in_one_line(addon, tmp_path, capsys):
 
 # Every panel setting that maps to a bake setting, each away from its default. The floats are
 # exact in float32 (the properties' precision), so the report's values compare exactly.
-_STORED = {"engine": "EEVEE", "resolution": 48, "mode": "adaptive", "light_model": "AREA",
+_STORED = {"engine": "EEVEE", "resolution": 48, "mode": "thesis", "light_model": "AREA",
            "error_target": 0.25, "distance_m": 0.75, "direction": 0.25, "color": 0.125,
            "depth_m": 0.0625, "bounce_intensity": 1.5, "light_budget": 6, "shadows": "OFF",
            "max_bounces": 2, "bounce_threshold": 0.375, "drop_outside": True,
@@ -228,6 +228,7 @@ def test_bake_without_options_uses_every_stored_setting(addon, tmp_path):
 
     expected = _expected_settings(_STORED, _STORED_SUN)
     defaults = BakeSettings().as_dict()
+    del defaults["fixed_effects"]  # Live's and the benchmarks' only: no panel setting
     assert set(defaults) == set(expected)  # every bake setting is stored here
     assert all(expected[name] != defaults[name] for name in expected)  # none at its default
     report = _bake_report(_level_with_stored_settings(tmp_path), tmp_path)
@@ -261,7 +262,7 @@ def test_an_empty_sun_option_bakes_every_sun(addon, tmp_path):
 
 
 def test_fixed_is_not_an_option(addon, tmp_path, capsys):
-    """--fixed (an ablation switch; benchmarks use scene_decisions.fixed_effects) is gone:
+    """--fixed (an ablation switch; benchmarks use BakeSettings.fixed_effects) is gone:
     refused before anything is baked."""
     path = _level_with_stored_settings(tmp_path, engine="CYCLES", resolution=32, mode="thesis")
     output = str(tmp_path / "never.blend")

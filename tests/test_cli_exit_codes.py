@@ -41,9 +41,9 @@ _CASES = {
                        "brighter than Blender can store"),
     "huge sun": (_sun_of_strength(1e38), "bake", [], 2, "brighter than Blender can store"),
     "direction over 2": (builders.small_level, "bake", ["--direction", "5"], 2,
-                         "direction limit 5 is out of range"),
+                         "Direction (1 - cos) 5 is out of range"),
     "colour over 2": (builders.small_level, "bake", ["--color", "2.5"], 2,
-                      "colour limit 2.5 is out of range"),
+                      "Color 2.5 is out of range"),
 }
 """(test_cli.py's test_failed_save_leaves_neither_file has exit 1, a bake that failed.)"""
 

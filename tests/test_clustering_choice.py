@@ -8,7 +8,7 @@ import pytest
 
 import builders
 from indirect_spotlights.bake.blender import emit, pipeline
-from indirect_spotlights.bake.core import scene_decisions, solve
+from indirect_spotlights.bake.core import solve
 from indirect_spotlights.bake.core.settings import BakeSettings
 
 
@@ -59,7 +59,7 @@ def test_the_thesis_clustering_ships_where_its_estimate_is_lower(empty_scene, mo
 
 def test_without_the_choice_the_adaptive_lights_ship(empty_scene):
     builders.small_level(empty_scene)
-    with scene_decisions.fixed_effects("choice"):
-        report = pipeline.bake(bpy.context, BakeSettings(resolution=48, mode="adaptive"))
+    report = pipeline.bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"choice"}), resolution=48, mode="adaptive"))
     assert not [d for d in report.decisions if d["effect"] == "clustering"]
     assert report.settings["mode"] == "adaptive"

@@ -11,7 +11,6 @@ import pytest
 import builders
 from indirect_spotlights.bake.core import covered
 from indirect_spotlights.bake.blender import emit
-from indirect_spotlights.bake.core.scene_decisions import fixed_effects
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
 
@@ -40,11 +39,11 @@ def _decisions(report):
 
 
 def test_rectangles_are_cut_off_the_ridges_with_their_flux_kept(roof):
-    with fixed_effects("cover"):
-        whole = bake(bpy.context, BakeSettings(resolution=16, light_model="AREA"))
+    whole = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"cover"}), mode="thesis", resolution=16, light_model="AREA"))
     assert not _decisions(whole)
     before = _covered_share(roof)
-    cut = bake(bpy.context, BakeSettings(resolution=16, light_model="AREA"))
+    cut = bake(bpy.context, BakeSettings(mode="thesis", resolution=16, light_model="AREA"))
     (found,) = _decisions(cut)
     after = _covered_share(roof)
     # Measured: 46 % of the rectangles lie under the ridges, 16 of 16 lights are cut.
@@ -58,8 +57,8 @@ def test_cut_rectangles_bring_the_roofs_light_closer_to_cycles(roof):
     # Measured (48 px, 64 samples, 16 lights): cut 43 % error and 0.59 of the energy, whole
     # 65 % and 0.35 (the truth's own noise 4 %).
     def measured(fixed):
-        with fixed_effects(*fixed):
-            return builders.cycles_error(BakeSettings(resolution=16, light_model="AREA"))
+        return builders.cycles_error(BakeSettings(
+            fixed_effects=frozenset(fixed), mode="thesis", resolution=16, light_model="AREA"))
 
     cut, whole = measured(()), measured(("cover",))
     assert cut.energy_ratio > 1.3 * whole.energy_ratio
@@ -67,5 +66,5 @@ def test_cut_rectangles_bring_the_roofs_light_closer_to_cycles(roof):
 
 
 def test_spots_have_no_rectangle_to_cut(roof):
-    report = bake(bpy.context, BakeSettings(resolution=16, light_model="SPOT"))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=16, light_model="SPOT"))
     assert not _decisions(report)

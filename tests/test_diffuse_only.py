@@ -39,7 +39,7 @@ def level(empty_scene):
 
 
 def test_diffuse_only_is_the_default_and_survives_a_rebake(level):
-    assert level.indirect_spotlights.diffuse_only and BakeSettings().diffuse_only
+    assert level.indirect_spotlights.diffuse_only and BakeSettings(mode="thesis").diffuse_only
     _bake()
     lights = emit.generated_lights(level)
     assert len(lights) > 5

@@ -14,7 +14,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings
 
 
 def _settings(model="SPOT"):
-    return BakeSettings(resolution=32, light_model=model)
+    return BakeSettings(mode="thesis", resolution=32, light_model=model)
 
 
 def _flux(scene):

@@ -13,7 +13,7 @@ from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.evaluation.evaluate import EvaluateSettings, evaluate
 from indirect_spotlights.demo import cornell_box, scenes
 
-MODES = {"thesis": {}, "adaptive spot": {"mode": "adaptive"},
+MODES = {"thesis": {"mode": "thesis"}, "adaptive spot": {"mode": "adaptive"},
          "adaptive area": {"mode": "adaptive", "light_model": "AREA"}}
 LEVELS = {"cornell": cornell_box.build, "window-lit room": scenes.build_interior}
 

@@ -178,7 +178,8 @@ def test_the_users_sky_lights_neither_the_evaluation_nor_the_bounce_renders(addo
     from indirect_spotlights.bake.core.settings import BakeSettings
 
     scene = cornell_box.build()
-    settings = EvaluateSettings(bake=BakeSettings(resolution=32), image_px=24, truth_samples=16,
+    settings = EvaluateSettings(bake=BakeSettings(
+        mode="thesis", resolution=32), image_px=24, truth_samples=16,
                                 light_samples=16, eevee=False, texel_resolution=0,
                                 light_noise=False)
     dark = evaluate(bpy.context, settings)

@@ -55,7 +55,7 @@ def _small_level_lights(shift):
     scene = bpy.context.scene
     builders.small_level(scene, shift)
     bpy.context.view_layer.update()
-    report = bake(bpy.context, BakeSettings(resolution=128))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=128))
     return report, _assert_sound(report, scene, 200)
 
 
@@ -67,7 +67,7 @@ def _float64_lights(shift):
     rsm = capture.capture(bpy.context.scene, view_layer,
                           capture.lit_geometry_corners(view_layer, depsgraph),
                           capture.find_suns(view_layer, depsgraph)[0], 128)
-    settings = BakeSettings(resolution=128)
+    settings = BakeSettings(mode="thesis", resolution=128)
     limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
     return drain(solve.clustered_steps(rsm, settings, limits), None).shifted(rsm.origin_m)
 
@@ -142,7 +142,7 @@ def test_millimetre_and_kilometre_scenes_bake_like_each_other(addon, scales, exp
     counts = []
     for scale in scales:
         scene = _scaled_cornell(scale)
-        report = bake(bpy.context, BakeSettings(resolution=128))
+        report = bake(bpy.context, BakeSettings(mode="thesis", resolution=128))
         _assert_sound(report, scene, 400)
         figures = report.suns[0]
         level_m = 128 * figures["texel_size_m"]
@@ -158,7 +158,7 @@ def test_kilometre_scene_with_fixed_metre_limits_would_bake_a_light_per_texel(ad
     """What the scaled limits prevent: the thesis's 1 m in a 2.6 km box at 64 texels."""
     _scaled_cornell(2.0 ** 10)
     monkeypatch.setattr(pipeline, "limits_for_level", lambda limits, texel, level: limits)
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     assert report.lights == report.texels
 
 
@@ -177,7 +177,7 @@ def test_sun_one_degree_above_the_horizon(empty_scene):
                           rgb=(0.5, 0.5, 0.5))
     wall.rotation_euler = (0.0, math.radians(-90.0), 0.0)  # faces -x, towards the sun
     _sun_at_elevation(empty_scene, 1.0, strength=2.0)
-    report = bake(bpy.context, BakeSettings(resolution=256))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=256))
     lights = _assert_sound(report, empty_scene, 300)
     expected_w = 0.5 * 2.0 * (64.0 * math.sin(math.radians(1.0)) + 4.0 * math.cos(math.radians(1.0)))
     np.testing.assert_allclose(report.flux_texels_w, expected_w, rtol=0.05)
@@ -194,7 +194,7 @@ def test_sun_straight_down_has_no_up_vector_degeneracy(empty_scene, rotation_deg
     sun.rotation_mode = "XYZ"
     sun.rotation_euler = [math.radians(a) for a in rotation_deg]
     sun.scale = (2.0, 0.5, 3.0)  # scale is not rotation
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = _assert_sound(report, empty_scene, 50)
     # Spun about the vertical, the square's edges cross texels: 1% of its area.
     np.testing.assert_allclose(report.flux_texels_w, np.array([0.5, 0.25, 0.1]) * 3.0 * 16.0,
@@ -214,7 +214,7 @@ def test_spinning_the_sun_about_its_axis_keeps_every_texel(empty_scene):
     counts = []
     for spin_deg in (0.0, 37.0):
         sun.rotation_euler = (0.0, 0.0, math.radians(spin_deg))
-        report = bake(bpy.context, BakeSettings(resolution=64))
+        report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
         counts.append(report.texels)
         texel_m = report.suns[0]["texel_size_m"]
         assert texel_m == pytest.approx(4.0 / 62, rel=1e-3)
@@ -224,7 +224,7 @@ def test_spinning_the_sun_about_its_axis_keeps_every_texel(empty_scene):
 
 def _baking_fails(match):
     with pytest.raises(BakeError, match=match):
-        bake(bpy.context, BakeSettings(resolution=32))
+        bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
 
 
 def test_sun_below_the_horizon_is_a_clear_error(empty_scene):
@@ -232,7 +232,7 @@ def test_sun_below_the_horizon_is_a_clear_error(empty_scene):
     sun = _sun_at_elevation(empty_scene, -12.0)
     _baking_fails(r"sun 'Sun' is below the horizon \(elevation -12\.0°\)")
     sun.scale = (1.0, 1.0, -1.0)  # mirrored: Blender's light now travels down again
-    assert bake(bpy.context, BakeSettings(resolution=32)).lights >= 1
+    assert bake(bpy.context, BakeSettings(mode="thesis", resolution=32)).lights >= 1
 
 
 def test_sun_scaled_to_nothing_is_a_clear_error(empty_scene):
@@ -255,7 +255,7 @@ def test_zero_strength_or_black_sun_lights_nothing(empty_scene):
 def test_coloured_sun_colours_the_bounce(empty_scene):
     builders.plane(empty_scene, size=4.0, rgb=(0.5, 0.5, 0.5))
     builders.sun(empty_scene, strength=2.0, color=(1.0, 0.5, 0.25))
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = _assert_sound(report, empty_scene, 50)
     np.testing.assert_allclose(report.flux_texels_w, np.array([1.0, 0.5, 0.25]) * 0.5 * 2.0 * 16.0,
                                rtol=1e-3)
@@ -267,7 +267,7 @@ def test_several_suns_give_lights_per_sun_with_flux_conserved_per_sun(empty_scen
     builders.small_level(empty_scene)  # its sun is "Sun"
     _sun_at_elevation(empty_scene, 40.0, 120.0, strength=2.0, color=(1.0, 0.7, 0.4), name="Evening")
     _sun_at_elevation(empty_scene, 60.0, 200.0, strength=0.0, name="Off")
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = _assert_sound(report, empty_scene, 300)
     figures = {sun["sun"]: sun for sun in report.suns}
     assert figures["Off"]["skipped"] == "dark" and figures["Off"]["lights"] == 0
@@ -301,7 +301,7 @@ def test_thin_wall_lit_on_both_sides_keeps_its_sides_apart(empty_scene, thicknes
         wall.rotation_euler = (0.0, math.radians(90.0), 0.0)
     builders.sun(empty_scene, direction=(-1.0, 0.2, -0.3), name="East")  # lights the +x side
     builders.sun(empty_scene, direction=(1.0, -0.1, -0.4), name="West")  # lights the -x side
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = _assert_sound(report, empty_scene, 100)
     # The slab's top and ends are lit too; its two big faces are what must stay apart.
     faces = [light for light in lights if abs(light["aim"][0]) > 0.5]
@@ -331,7 +331,7 @@ def _textured_floor(scene, texture):
 def _light_count(texture):
     bpy.ops.wm.read_homefile(use_empty=True)
     _textured_floor(bpy.context.scene, texture)
-    report = bake(bpy.context, BakeSettings(resolution=128))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=128))
     _assert_sound(report, bpy.context.scene, 2000)
     return report.lights
 
@@ -354,13 +354,13 @@ def test_a_single_lit_texel(empty_scene):
     builders.plane(empty_scene, "White", size=0.6, location=(0.6, 0.6, 0.0), rgb=(0.5, 0.25, 0.1))
     builders.plane(empty_scene, "Black", size=0.6, location=(-0.6, -0.6, 0.0), rgb=(0.0, 0.0, 0.0))
     builders.sun(empty_scene, strength=3.0)
-    report = bake(bpy.context, BakeSettings(resolution=4))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=4))
     lights = _assert_sound(report, empty_scene, 1)
     assert report.texels == 1
     np.testing.assert_allclose(lights[0]["flux"], np.array([0.5, 0.25, 0.1]) * 3.0 * 0.81,
                                rtol=1e-5)
     with pytest.raises(BakeError, match="out of range 4..8192"):
-        bake(bpy.context, BakeSettings(resolution=3))
+        bake(bpy.context, BakeSettings(mode="thesis", resolution=3))
 
 
 def test_identical_coplanar_texels_far_away(empty_scene):
@@ -368,7 +368,7 @@ def test_identical_coplanar_texels_far_away(empty_scene):
     handful of lights, all on it."""
     builders.plane(empty_scene, size=1.0, location=(20000.0, 20000.0, 5.0), rgb=(0.3, 0.3, 0.3))
     builders.sun(empty_scene)
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = _assert_sound(report, empty_scene, 8)
     assert len(lights) >= 2
     for light in lights:

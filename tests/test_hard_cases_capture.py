@@ -336,7 +336,7 @@ def test_linked_collection_bakes_with_its_own_sun(library_file):
     linked_sun = next(ob for ob in bpy.data.objects if ob.library and ob.type == "LIGHT")
     assert linked_sun.name == local_sun.name == "Sun"
 
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     lights = emit.generated_lights(scene)
     assert report.lights == len(lights) > 2
     np.testing.assert_allclose(report.flux_lights_w, report.flux_texels_w, rtol=1e-6)

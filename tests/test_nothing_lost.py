@@ -19,7 +19,7 @@ from indirect_spotlights.bake.core.errors import BakeCancelled, BakeError
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
 
-SETTINGS = BakeSettings(resolution=48)
+SETTINGS = BakeSettings(mode="thesis", resolution=48)
 
 
 def _snapshot(scene):
@@ -188,7 +188,7 @@ def test_cancelling_while_the_second_sun_clusters_keeps_the_previous_bake(baked)
 
 def test_a_rebake_that_succeeds_replaces_all_lights_at_once(baked):
     before = _snapshot(baked)
-    report = bake(bpy.context, BakeSettings(resolution=32))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     after = _snapshot(baked)
     assert {name[0] for name in after["generated"]} == {f"Bounce.{i:05d}" for i in range(report.lights)}
     assert {key: value for key, value in after.items() if key not in ("generated", "ids")} == {
@@ -218,7 +218,7 @@ def test_sun_exactly_straight_up_message_names_the_elevation(baked):
     assert math.isclose(baked.objects["Sun"].rotation_quaternion[1], 1.0)
 
 
-BOUNCES = BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0)
+BOUNCES = BakeSettings(mode="thesis", resolution=32, max_bounces=2, bounce_threshold=0.0)
 
 
 def test_a_bake_with_further_bounces_changes_nothing_but_the_generated_lights(baked):

@@ -19,7 +19,7 @@ def _two_suns(scene):
 
 
 def _bake(sun_name="", keep_edits=True):
-    return bake(bpy.context, BakeSettings(resolution=32, sun_name=sun_name),
+    return bake(bpy.context, BakeSettings(mode="thesis", resolution=32, sun_name=sun_name),
                 keep_edits=keep_edits)
 
 

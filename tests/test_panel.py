@@ -20,8 +20,10 @@ from indirect_spotlights.bake.core.settings import BakeReport
 from indirect_spotlights.ui import panel
 
 SIDEBAR_CHARS = 60
-METHOD_WORDS = ("texel", "reflective shadow map", "orsvärn", "thesis", "lambertian",
+METHOD_WORDS = ("sample", "reflective shadow map", "orsvärn", "thesis", "lambertian",
                 "plane depth", "return light", "colour")
+"""Words the panel does not use: the method's, and "sample", which a user reads as render
+samples; the sun's view is made of texels, as a lightmap is (setting_table's words)."""
 
 
 class RecordingLayout:
@@ -128,7 +130,8 @@ def test_the_top_shows_what_the_lights_are_for_the_sun_a_preset_and_the_bake_but
     assert top.explained() == []  # nothing baked: no result line
     settings = _baked_level(empty_scene)
     top = draw(panel.VIEW3D_PT_indirect_spotlights)
-    assert top.props() == ["light_model", "sun", "volume", "preset"]
+    assert top.props() == ["light_model", "sun", "volume", "preset", "bounce_intensity",
+                           "preview_bounce"]
     assert top.operators()[0] == "indirect_spotlights.bake"
     ((line, topic),) = top.explained()
     lights = len(emit.generated_lights(empty_scene))
@@ -165,7 +168,7 @@ def test_the_sub_panels_hold_their_settings(empty_scene):
     drawn = draw_sidebar()
     assert drawn["Matching"].props() == ["resolution", "engine", "distance_m", "direction_deg",
                                          "color", "depth_m"]
-    assert drawn["Bounces"].props() == ["max_bounces", "bounce_threshold", "bounce_intensity"]
+    assert drawn["Bounces"].props() == ["max_bounces", "bounce_threshold"]
     lights = drawn["Lights"].props()
     assert {"mode", "light_budget", "shadows", "drop_outside"} <= set(lights)
     assert ("diffuse_only" in lights) == hasattr(empty_scene.indirect_spotlights,
@@ -207,7 +210,7 @@ def test_decisions_show_a_short_line_with_the_full_text_as_tooltip(empty_scene):
     assert lines[0][0].startswith("Bounce 2: simulated where") and lines[0][0].endswith("…")
     assert lines[1][0] == "Color test: fixed limit"
     full = panel.explanation(settings, "decision:0")
-    assert full.startswith("bounce 2: simulated where") and "one light per sample" in full
+    assert full.startswith("bounce 2: simulated where") and "one light per texel" in full
     properties_stand_in = types.SimpleNamespace(topic="decision:2")
     tooltip = panel.INDIRECT_SPOTLIGHTS_OT_explain.description(bpy.context, properties_stand_in)
     assert tooltip == panel.explanation(settings, "decision:2") and len(tooltip) > 100

@@ -11,7 +11,6 @@ import pytest
 
 import builders
 from indirect_spotlights.bake.blender import emit
-from indirect_spotlights.bake.core.scene_decisions import fixed_effects
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
 
@@ -21,20 +20,17 @@ def _decision(report):
     return found
 
 
-@pytest.fixture
-def adaptive_lights():
-    """Return lights belong to the adaptive lights: on the ribbed roof an adaptive bake ships
-    the thesis clustering, which its estimate and Cycles find better (at RSM 32, 48 px:
-    spots 68% against 93%, area 48% against 56%; bake/core/choice.py), so these tests bake
-    with that choice fixed."""
-    with fixed_effects("choice"):
-        yield
+ADAPTIVE_ONLY = frozenset({"choice"})
+"""Return lights belong to the adaptive lights: on the ribbed roof an adaptive bake ships
+the thesis clustering, which its estimate and Cycles find better (at RSM 32, 48 px: spots
+68% against 93%, area 48% against 56%; bake/core/choice.py), so the roof's tests bake with
+that choice fixed."""
 
 
 @pytest.mark.parametrize("model", ["AREA", "SPOT"])
-def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof, model,
-                                                                           adaptive_lights):
-    report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model))
+def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof, model):
+    report = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model,
+                                            fixed_effects=ADAPTIVE_ONLY))
     lights = emit.generated_lights(roof)
     returning = [ob for ob in lights if ob.indirect_spotlight.returns]
     assert returning and report.lights == len(lights) <= math.ceil(0.02 * report.texels)
@@ -51,9 +47,8 @@ def test_a_ribbed_roof_gets_return_lights_within_the_budget_and_exact_flux(roof,
         assert axis.z < 0.0  # down onto the roof
         assert twin.data.type == partner.data.type == emit.light_models.blender_type(model)
         assert twin.indirect_spotlight.flux_w[1] < partner.indirect_spotlight.flux_w[1]
-    with fixed_effects("return", "choice"):
-        none = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive",
-                                              light_model=model))
+    none = bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model=model,
+                                          fixed_effects=ADAPTIVE_ONLY | {"return"}))
     assert not any(ob.indirect_spotlight.returns for ob in emit.generated_lights(roof))
     assert none.lights == report.lights and not _decision_or_none(none)
 
@@ -70,20 +65,20 @@ def test_a_flat_floor_and_the_thesis_mode_get_no_return_light(empty_scene):
     assert _decision(report)["figures"]["return_lights"] == 0
     assert _decision(report)["figures"]["returned_share"] == 0.0
     assert not any(ob.indirect_spotlight.returns for ob in emit.generated_lights(empty_scene))
-    thesis = bake(bpy.context, BakeSettings(resolution=32))
+    thesis = bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     assert not _decision_or_none(thesis)
 
 
-def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof, adaptive_lights):
+def test_return_lights_bring_a_ribbed_roofs_light_closer_to_cycles(roof):
     # The ridges light each other, which lights hovering over the roof and facing away from
     # it cannot do. Shadows On for both, so that only the return lights differ (Automatic
     # leaves a different share of each bake's lights unshadowed). Measured (48 px, 64
     # samples): with return lights 58 % error and 0.42 of the energy, without 81 % and 0.19
     # on bpy 4.5; 61 % / 0.39 and 81 % / 0.20 on 5.3 (the truth's own noise 4 %).
     def measured(fixed):
-        with fixed_effects("choice", *fixed):
-            return builders.cycles_error(BakeSettings(resolution=32, mode="adaptive",
-                                                      light_model="AREA", shadows="ON"))
+        return builders.cycles_error(BakeSettings(
+            resolution=32, mode="adaptive", light_model="AREA", shadows="ON",
+            fixed_effects=ADAPTIVE_ONLY | set(fixed)))
 
     with_return, without = measured(()), measured(("return",))
     assert with_return.energy_ratio > 1.8 * without.energy_ratio
@@ -95,13 +90,13 @@ def _facing(ob):
 
 
 @pytest.mark.parametrize("change", ["dim", "delete"])
-def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(roof, change,
-                                                                              adaptive_lights):
+def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(roof, change):
     # A light and its return light carry one cluster's texels, so a re-bake keeps both or
     # neither. Before they were paired, re-baking after the artist dimmed the return light
     # baked the cluster again beside it (its return share twice over), and a deleted return
     # light came back.
-    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
+    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA",
+                                   fixed_effects=ADAPTIVE_ONLY))
     lights = emit.generated_lights(roof)
     twin = max((ob for ob in lights if ob.indirect_spotlight.returns),
                key=lambda ob: ob.data.energy)
@@ -113,7 +108,8 @@ def test_editing_or_deleting_a_return_light_keeps_its_partner_through_a_rebake(r
         twin.data.energy *= 0.5
     else:
         bpy.data.objects.remove(twin)
-    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA"))
+    bake(bpy.context, BakeSettings(resolution=32, mode="adaptive", light_model="AREA",
+                                   fixed_effects=ADAPTIVE_ONLY))
     after = emit.generated_lights(roof)
     here = [ob for ob in after if (ob.location - place).length < 1e-6]
     up = [ob for ob in here if _facing(ob).z > 0.0]

@@ -12,7 +12,6 @@ import builders
 from indirect_spotlights import cli
 from indirect_spotlights.bake.blender import emit
 from indirect_spotlights.bake.core import reach as reach_module
-from indirect_spotlights.bake.core.scene_decisions import fixed_effects
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
 
@@ -33,11 +32,11 @@ def _decision(report, effect):
 
 def test_a_grey_scene_skips_the_colour_test_and_bakes_no_more_lights(empty_scene):
     _room(empty_scene, rgb_wall=(0.7, 0.7, 0.7))
-    decided = bake(bpy.context, BakeSettings(resolution=64))
+    decided = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     colour = _decision(decided, "colour test")
     assert colour["decided"] == "skipped" and colour["figures"]["greyness"] < 0.05
-    with fixed_effects("colour"):
-        fixed = bake(bpy.context, BakeSettings(resolution=64))
+    fixed = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"colour"}), mode="thesis", resolution=64))
     assert _decision(fixed, "colour test")["decided"] == "thesis's fixed limit"
     assert decided.lights <= fixed.lights
     assert decided.flux_relative_error < 1e-6
@@ -45,7 +44,7 @@ def test_a_grey_scene_skips_the_colour_test_and_bakes_no_more_lights(empty_scene
 
 def test_a_flat_coloured_scene_keeps_the_thesis_colour_test(empty_scene):
     _room(empty_scene)
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     colour = _decision(report, "colour test")
     assert colour["decided"] == "thesis's fixed limit"
     assert colour["figures"]["greyness"] > 0.3 and colour["figures"]["texture_share"] < 0.05
@@ -61,17 +60,17 @@ def test_a_textured_floor_is_smoothed_and_bakes_fewer_lights(empty_scene):
     noise.inputs["Scale"].default_value = 20.0
     tree.links.new(noise.outputs["Color"], tree.nodes["Diffuse BSDF"].inputs["Color"])
     builders.sun(empty_scene, direction=(0.3, 0.2, -1.0))
-    decided = bake(bpy.context, BakeSettings(resolution=64))
+    decided = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     colour = _decision(decided, "colour test")
     assert colour["decided"] == "texture-smoothed" and colour["figures"]["texture_share"] > 0.3
-    with fixed_effects("colour"):
-        fixed = bake(bpy.context, BakeSettings(resolution=64))
+    fixed = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"colour"}), mode="thesis", resolution=64))
     assert decided.lights < fixed.lights
 
 
 def test_every_light_gets_its_own_bounded_reach(empty_scene):
     builders.small_level(empty_scene)
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     reach = _decision(report, "reach")["figures"]
     lights = emit.generated_lights(empty_scene)
     distances = np.array([ob.data.cutoff_distance for ob in lights])
@@ -81,8 +80,8 @@ def test_every_light_gets_its_own_bounded_reach(empty_scene):
     assert np.all(distances <= whole_level_m * (1 + 1e-6))
     assert np.all(distances >= reach["min_m"] * (1 - 1e-6)) and reach["min_m"] > 0
     assert reach["estimated_loss"] <= 0.01
-    with fixed_effects("reach"):
-        fixed = bake(bpy.context, BakeSettings(resolution=64))
+    fixed = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"reach"}), mode="thesis", resolution=64))
     assert not any(d["effect"] == "reach" for d in fixed.decisions)
     everywhere = {round(ob.data.cutoff_distance, 3) for ob in emit.generated_lights(empty_scene)}
     # Fixed, every light reaches so far that EEVEE's fade keeps 97.5% of its light at the
@@ -95,9 +94,9 @@ def test_a_faint_patch_is_merged_into_its_neighbours_keeping_the_flux(empty_scen
     # A small dark-red mat on the floor: its own colour, so its own light, but a faint one.
     builders.plane(empty_scene, "Mat", size=0.3, location=(-1.0, -1.0, 0.001),
                    rgb=(0.05, 0.012, 0.012))
-    with fixed_effects("reach"):
-        fixed = bake(bpy.context, BakeSettings(resolution=96))
-    report = bake(bpy.context, BakeSettings(resolution=96))
+    fixed = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"reach"}), mode="thesis", resolution=96))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=96))
     merged = _decision(report, "negligible lights")["figures"]["merged_lights"]
     assert merged >= 1 and report.lights == fixed.lights - merged
     assert report.flux_relative_error < 1e-6
@@ -108,11 +107,11 @@ def test_near_black_texels_are_dropped_and_their_flux_kept(empty_scene):
     _room(empty_scene)
     builders.plane(empty_scene, "Soot", size=1.0, location=(-1.5, 1.0, 0.001),
                    rgb=(0.001, 0.001, 0.001))
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     texels = _decision(report, "texels")["figures"]
     assert texels["dropped_texels"] > 0
-    with fixed_effects("texels"):
-        full = bake(bpy.context, BakeSettings(resolution=64))
+    full = bake(bpy.context, BakeSettings(
+        fixed_effects=frozenset({"texels"}), mode="thesis", resolution=64))
     assert report.texels == full.texels - texels["dropped_texels"]
     np.testing.assert_allclose(report.flux_texels_w, full.flux_texels_w, rtol=1e-9)
     assert report.flux_relative_error < 1e-6
@@ -132,9 +131,9 @@ def _roof_scene(scene):
 
 def test_drop_outside_leaves_out_the_roof_top_only_when_asked(empty_scene):
     _roof_scene(empty_scene)
-    default = bake(bpy.context, BakeSettings(resolution=64))
+    default = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     assert not any(d["effect"] == "texels outside" for d in default.decisions)
-    dropped = bake(bpy.context, BakeSettings(resolution=64, drop_outside=True))
+    dropped = bake(bpy.context, BakeSettings(mode="thesis", resolution=64, drop_outside=True))
     outside = _decision(dropped, "texels outside")["figures"]
     # The 2 m x 2 m roof is about 4% of the 10 m ground's sun view.
     assert 0.02 < outside["dropped_flux_share"] < 0.08
@@ -165,7 +164,7 @@ def test_decisions_reach_the_command_line_and_its_json(empty_scene, tmp_path, ca
 
 def test_automatic_shadows_are_reported(empty_scene):
     _roof_scene(empty_scene)
-    report = bake(bpy.context, BakeSettings(resolution=64, shadows="AUTO"))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64, shadows="AUTO"))
     shadows = _decision(report, "shadows")["figures"]
     lit = sum(ob.data.use_shadow for ob in emit.generated_lights(empty_scene))
     assert shadows["shadowed_lights"] == lit and shadows["lights"] == report.lights

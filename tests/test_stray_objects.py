@@ -32,7 +32,7 @@ def clean_bakes(addon):
     for resolution in (256, 64):
         bpy.ops.wm.read_homefile(use_empty=True)
         builders.small_level(bpy.context.scene)
-        found[resolution] = bake(bpy.context, BakeSettings(resolution=resolution))
+        found[resolution] = bake(bpy.context, BakeSettings(mode="thesis", resolution=resolution))
     return found
 
 
@@ -48,7 +48,7 @@ def test_a_tiny_cube_far_away_leaves_the_bake_as_it_was(empty_scene, clean_bakes
                                                          distance_m, recwarn):
     builders.small_level(empty_scene)
     _stray_cube(empty_scene, (distance_m, 0.0, 0.0))
-    report = bake(bpy.context, BakeSettings(resolution=resolution))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=resolution))
     _same_bake(report, clean_bakes[resolution])
     (framing,) = _framing(report)
     assert framing["figures"]["left_out"] == ["Cube.003"]
@@ -69,7 +69,7 @@ def test_broken_geometry_is_left_out_by_name(empty_scene, clean_bakes, broken):
         ob.name = "Imported"
         ob.location = (float("inf"), 0.0, 0.0)
     bpy.context.view_layer.update()
-    report = bake(bpy.context, BakeSettings(resolution=64))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     _same_bake(report, clean_bakes[64])
     (framing,) = _framing(report)
     assert "'Imported' has broken bounds" in framing["why"]
@@ -95,8 +95,8 @@ def test_a_bake_volume_frames_its_part_and_outside_still_shadows(empty_scene):
     builders.sun(empty_scene, direction=(-1.0, 0.0, -1.0))
     _volume(empty_scene, (-7.5, 0.0, 1.0), (2.5, 5.0, 1.5))
     bpy.context.view_layer.update()
-    whole = bake(bpy.context, BakeSettings(resolution=64))
-    settings = BakeSettings(resolution=64, volume_name="Bake Volume")
+    whole = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
+    settings = BakeSettings(mode="thesis", resolution=64, volume_name="Bake Volume")
     report = bake(bpy.context, settings)
     (framing,) = _framing(report)
     assert framing["decided"] == "bake volume 'Bake Volume'"
@@ -116,12 +116,12 @@ def test_a_volume_that_renders_or_is_missing_is_refused(empty_scene):
     builders.small_level(empty_scene)
     slab = builders.plane(empty_scene, "Slab", size=2.0)
     with pytest.raises(BakeInputError, match="'Slab' renders"):
-        bake(bpy.context, BakeSettings(resolution=32, volume_name="Slab"))
+        bake(bpy.context, BakeSettings(mode="thesis", resolution=32, volume_name="Slab"))
     with pytest.raises(BakeInputError, match="no object named 'Nowhere'"):
-        bake(bpy.context, BakeSettings(resolution=32, volume_name="Nowhere"))
+        bake(bpy.context, BakeSettings(mode="thesis", resolution=32, volume_name="Nowhere"))
     slab.hide_render = True
     with pytest.raises(BakeInputError, match="has no size"):  # a plane has no height
-        bake(bpy.context, BakeSettings(resolution=32, volume_name="Slab"))
+        bake(bpy.context, BakeSettings(mode="thesis", resolution=32, volume_name="Slab"))
 
 
 def test_the_panel_stores_the_volume(empty_scene):

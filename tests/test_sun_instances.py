@@ -62,7 +62,7 @@ def test_a_level_that_comes_as_a_collection_instance_bakes(empty_scene):
     (sun,) = _suns()
     assert (sun.name, sun.label, sun.key) == ("Sun", "Sun (instance 'Kit')", ("Sun", None))
     np.testing.assert_allclose(sun.direction, _tilted_down(20.0), atol=1e-6)
-    report = bake(bpy.context, BakeSettings(resolution=32))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     lights = emit.generated_lights(empty_scene)
     assert report.lights == len(lights) > 0
     assert {ob.indirect_spotlight.sun for ob in lights} == {kit.objects["Sun"]}
@@ -78,7 +78,7 @@ def test_the_capture_sees_the_light_come_from_the_instances_direction(empty_scen
     # E x albedo x area x cos(tilt).
     builders.plane(empty_scene, "Floor", size=FLOOR_M)
     _instance(empty_scene, _kit(with_floor=False), tilt_deg=tilt_deg)
-    report = bake(bpy.context, BakeSettings(resolution=48))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=48))
     expected = STRENGTH * np.array(FLOOR_RGB) * FLOOR_M ** 2 * math.cos(math.radians(tilt_deg))
     np.testing.assert_allclose(report.flux_texels_w, expected, rtol=0.03)
 
@@ -97,13 +97,13 @@ def test_a_level_linked_from_another_file_bakes_and_rebakes(empty_scene, tmp_pat
     (sun,) = _suns()
     assert sun.key == ("Sun", kit.library.filepath)
     np.testing.assert_allclose(sun.direction, _tilted_down(30.0), atol=1e-6)
-    bake(bpy.context, BakeSettings(resolution=32))
+    bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     lights = emit.generated_lights(scene)
     assert lights and all(ob.indirect_spotlight.sun.library == kit.library for ob in lights)
     # A re-bake finds the linked sun's records: a kept light's texels are not baked again.
     total = np.sum([ob.indirect_spotlight.flux_w for ob in lights], axis=0)
     lights[0].indirect_spotlight.keep = True
-    report = bake(bpy.context, BakeSettings(resolution=32))
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32))
     assert report.suns[0]["texels_owned_by_kept_lights"] > 0
     np.testing.assert_allclose(
         np.sum([ob.indirect_spotlight.flux_w for ob in emit.generated_lights(scene)], axis=0),
@@ -123,7 +123,7 @@ def test_a_named_instanced_sun_bakes_alone(empty_scene):
     assert len(_suns("Instanced sun")) == 2
     (picked,) = _suns("Instanced sun (instance 'Sky B')")
     np.testing.assert_allclose(picked.direction, _tilted_down(40.0), atol=1e-6)
-    report = bake(bpy.context, BakeSettings(resolution=32,
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=32,
                                             sun_name="Instanced sun (instance 'Sky B')"))
     assert [figure["sun"] for figure in report.suns] == ["Instanced sun"]
     assert {ob.indirect_spotlight.sun.name for ob in emit.generated_lights(empty_scene)} == {
@@ -170,7 +170,7 @@ def _walls_kit(with_sun: bool) -> bpy.types.Collection:
 def test_an_instanced_sun_does_not_light_the_further_bounce_renders(empty_scene):
     # The bounce renders see only the bounce lights: before, the instanced sun lit them
     # too, and the second bounce carried about 5.5 times the light it should.
-    settings = BakeSettings(resolution=32, max_bounces=2, bounce_threshold=0.0)
+    settings = BakeSettings(mode="thesis", resolution=32, max_bounces=2, bounce_threshold=0.0)
     _instance(empty_scene, _walls_kit(with_sun=False))
     builders.sun(empty_scene, direction=(0.3, 0.0, -1.0), strength=STRENGTH)
     bpy.context.view_layer.update()

@@ -29,23 +29,21 @@ LABEL_CHARS = 60  # the longest line the panel draws: about what a sidebar shows
 # them in the words of its labels. Longer phrases first: they are replaced in this order.
 _PLAIN_WORDS = (
     ("thesis's fixed limit", "fixed limit"), ("the thesis's limits", "the standard limits"),
-    ("one Lambertian light per texel", "one light per sample"),
-    ("one light per texel", "one light per sample"),
+    ("one Lambertian light per texel", "one light per texel"),
     ("Lambertian", "diffuse"), ("reflective shadow map", "sun's view"), ("RSM", "sun's view"),
-    ("texels", "samples"), ("texel", "sample"), ("Texels", "Samples"), ("Texel", "Sample"),
     ("return light", "light facing its surface"), ("plane depth", "depth"),
     ("colour", "color"), ("Colour", "Color"), ("neighbour", "neighbor"),
     ("normalised", "normalized"), ("metres", "meters"),
 )
 
 ESTIMATE_TEXT = (
-    "The estimate is how far the lights' light on the level is from one light per sample of "
+    "The estimate is how far the lights' light on the level is from one light per texel of "
     "the sun's view, worked out without rendering or shadows; the range shown is where the "
     "error rendered against Cycles lay for that estimate on the levels measured (a lone "
     "figure was off by up to 3.7 times). It is for the level's bounce light as a whole: a "
     "part that gets a small share of it can be much worse (a hall lit through high windows, "
     "seen from inside: 1-11% shown, 36% rendered). Evaluate measures the camera's view. It is "
-    "shown for Clustered and Adaptive bakes of one bounce: a Reference bake is what it "
+    "shown for Clustered and Adaptive bakes of one bounce: a Per Texel bake is what it "
     "compares with, and further bounces are not in it")
 
 
@@ -56,14 +54,15 @@ def plain(text: str) -> str:
     return text
 
 
-def fit(text: str) -> str:
-    """The text cut to one sidebar line (LABEL_CHARS), with an ellipsis if it was longer."""
-    return text if len(text) <= LABEL_CHARS else text[:LABEL_CHARS - 1].rstrip() + "…"
+def fit(text: str, chars: int = LABEL_CHARS) -> str:
+    """The text cut to one sidebar line (LABEL_CHARS, or chars), with an ellipsis if it was
+    longer."""
+    return text if len(text) <= chars else text[:chars - 1].rstrip() + "…"
 
 
 def estimate_is_shown(settings) -> bool:
     """Whether the panel shows the last bake's estimated error: for a Clustered or Adaptive
-    bake of the first bounce only. A Reference bake (one light per sample) is what the
+    bake of the first bounce only. A Per Texel bake (one light per texel) is what the
     estimate compares with, so it says nothing of it; further bounces' light is not in it."""
     return (settings.last_mode != "texel" and settings.last_max_bounces == 1
             and settings.last_texels > 0)
@@ -97,17 +96,42 @@ def warnings(settings) -> list[str]:
 
 def sun_lines(settings) -> list[str]:
     """One line per sun of the last bake: its lights and, where shown, its estimate."""
-    lines = []
+    return [line for _, line in sun_rows(settings)]
+
+
+SUN_BUTTON_CHARS = 12
+"""What a sun's row gives its four buttons (select, show, hide, solo) of the line's width."""
+
+
+def sun_rows(settings) -> list[tuple[str, str]]:
+    """(sun name, line) per sun of the last bake: its lights and, where shown, its estimate;
+    the name '' where the sun made no lights (its row has no buttons)."""
+    rows = []
     for sun in json.loads(settings.last_suns) if settings.last_suns else ():
         if sun["skipped"]:
-            lines.append(fit(f"{sun['sun']}: {sun['skipped']}, no lights"))
+            rows.append(("", fit(f"{sun['sun']}: {sun['skipped']}, no lights")))
             continue
         text = f"{sun['lights']:,} lights"
         if estimate_is_shown(settings) and sun.get("estimated_range") is not None:
             text += f", est. error {range_text(*sun['estimated_range'])}"
-        name = fit(sun["sun"])[:max(8, LABEL_CHARS - len(text) - 2)]
-        lines.append(fit(f"{name}: {text}"))
-    return lines
+        room = LABEL_CHARS - SUN_BUTTON_CHARS
+        name = fit(sun["sun"])[:max(8, room - len(text) - 2)]
+        rows.append((sun["sun"], fit(f"{name}: {text}", room)))
+    return rows
+
+
+def _sun_row(layout, name: str, line: str) -> None:
+    """A sun's line, with select, show, hide and solo for its lights."""
+    row = layout.row(align=True)
+    row.label(text=line, icon="LIGHT_SUN")
+    if not name:
+        return
+    row.operator("indirect_spotlights.select", text="", icon="RESTRICT_SELECT_OFF").sun = name
+    for show, icon in ((True, "HIDE_OFF"), (False, "HIDE_ON")):
+        button = row.operator("indirect_spotlights.show", text="", icon=icon)
+        button.show, button.sun = show, name
+    solo = row.operator("indirect_spotlights.show", text="", icon="SOLO_ON")
+    solo.solo, solo.sun = True, name
 
 
 def decision_lines(settings) -> list[tuple[str, str]]:
@@ -131,7 +155,7 @@ def explanation(settings, topic: str) -> str:
         if estimate_is_shown(settings):
             return (f"{seconds}; estimated error "
                     f"{range_text(*settings.last_estimated_range)} (against one light per "
-                    f"sample {settings.last_estimated_error:.1%}). {ESTIMATE_TEXT}")
+                    f"texel {settings.last_estimated_error:.1%}). {ESTIMATE_TEXT}")
         return (f"{seconds}. No estimated error: it is worked out for Clustered and "
                 f"Adaptive bakes of one bounce only")
     if kind == "decision":
@@ -187,6 +211,7 @@ class VIEW3D_PT_indirect_spotlights(_Sidebar, bpy.types.Panel):
         column.prop(settings, "sun")
         column.prop(settings, "volume")
         column.prop(settings, "preset")
+        column.prop(settings, "bounce_intensity")
         row = layout.row(align=True)
         row.operator("indirect_spotlights.bake", icon="LIGHT_SPOT")
         row.operator("indirect_spotlights.live", text="Live", depress=settings.live,
@@ -198,6 +223,7 @@ class VIEW3D_PT_indirect_spotlights(_Sidebar, bpy.types.Panel):
             _explained(layout, line, "result", icon="INFO")
         for warning in warnings(settings):
             layout.label(text=warning, icon="ERROR")
+        layout.prop(settings, "preview_bounce")
 
 
 class _SubPanel(_Sidebar):
@@ -242,7 +268,6 @@ class VIEW3D_PT_indirect_spotlights_bounces(_SubPanel, bpy.types.Panel):
         row = column.row()
         row.active = settings.max_bounces > 1
         row.prop(settings, "bounce_threshold")
-        column.prop(settings, "bounce_intensity")
 
 
 class VIEW3D_PT_indirect_spotlights_lights(_SubPanel, bpy.types.Panel):
@@ -275,11 +300,11 @@ class VIEW3D_PT_indirect_spotlights_results(_SubPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("indirect_spotlights.rebake_all", icon="FILE_REFRESH")
         row.operator("indirect_spotlights.clear", text="Clear", icon="TRASH")
-        suns = sun_lines(settings)
+        suns = sun_rows(settings)
         if suns:
             box = layout.box()
-            for line in suns:
-                box.label(text=line, icon="LIGHT_SUN")
+            for name, line in suns:
+                _sun_row(box, name, line)
         decisions = decision_lines(settings)
         if decisions:
             box = layout.box()
@@ -301,7 +326,7 @@ def evaluation_lines(settings) -> list[str]:
     """The panel's text on the last evaluation and on the next step's cost."""
     lines = []
     if settings.eval_done:
-        mode = {"texel": "reference", "adaptive": "adaptive"}.get(settings.eval_mode,
+        mode = {"texel": "per texel", "adaptive": "adaptive"}.get(settings.eval_mode,
                                                                   "clustered")
         lines.append(f"Evaluated: {settings.eval_lights:,} lights, {mode}, res "
                      f"{settings.eval_resolution}")

@@ -30,7 +30,6 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from ..core import scene_decisions
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
 from . import emit, pipeline
@@ -274,7 +273,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
             held.final = None
         held.changed = False
         draft = _draft_settings(settings)
-        with _OwnUpdates(held, context), scene_decisions.fixed_effects(*DRAFT_FIXED):
+        with _OwnUpdates(held, context):
             report = pipeline.bake(context, draft, estimate=False, reuse=held.reuse)
         held.drafts += 1
         held.last_draft = report
@@ -309,7 +308,8 @@ def _draft_settings(settings: BakeSettings) -> BakeSettings:
     shadows (deciding which need none casts rays from every light: a third of a draft's
     time on the 12 m level)."""
     return dataclasses.replace(settings, resolution=min(settings.resolution, DRAFT_RESOLUTION),
-                               mode="draft", max_bounces=1, shadows="ON")
+                               mode="draft", max_bounces=1, shadows="ON",
+                               fixed_effects=frozenset(DRAFT_FIXED))
 
 
 class _OwnUpdates:

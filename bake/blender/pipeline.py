@@ -316,10 +316,10 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
     limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
     rsm, claimed = ownership.unclaimed(rsm, inputs.previous.get(sun.name), limits,
                                        rsm.texel_size_m)
-    if not scene_decisions.is_fixed("texels") or settings.drop_outside:
+    if not settings.is_fixed("texels") or settings.drop_outside:
         rsm, culled = scene_decisions.cull_texels(
             rsm, inputs.level.corners_m, limits, settings.drop_outside,
-            negligible=not scene_decisions.is_fixed("texels"))
+            negligible=not settings.is_fixed("texels"))
         baked.decisions += [decision.as_dict() for decision in culled]
     baked.seconds["capture"] += time.perf_counter() - tick
     yield "cluster", start + 0.3 * share

@@ -15,15 +15,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import setting_table
+
 
 @dataclass(frozen=True)
 class MatchLimits:
-    """The four matching limits; the defaults are the thesis's (section 4.1)."""
+    """The four matching limits; the defaults are the thesis's (section 4.1), written in
+    setting_table.BAKE with the other settings."""
 
-    distance_m: float = 1.0
-    direction: float = 0.1
-    color: float = 0.1
-    depth_m: float = 0.1
+    distance_m: float = setting_table.default("distance_m")
+    direction: float = setting_table.default("direction")
+    color: float = setting_table.default("color")
+    depth_m: float = setting_table.default("depth_m")
 
     def __post_init__(self):
         for name in ("distance_m", "direction", "color", "depth_m"):

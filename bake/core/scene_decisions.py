@@ -7,7 +7,6 @@ colour_need.py, texel_culling.py and reach.py; shadows are decided in shadows.py
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 
 import numpy as np
@@ -26,31 +25,8 @@ reaches the level's diagonal, none merged), texels (every lit texel is clustered
 their whole rectangle where geometry covers part of it, covered.py), choice (an adaptive bake
 ships its own lights without weighing the thesis clustering of the same capture, solve.py),
 blind (an adaptive bake keeps clusters whose light cannot see most of their texels, unblind.py).
-Not a user setting: benchmarks and tests measure what each decision is worth with
-fixed_effects()."""
-_fixed: frozenset[str] = frozenset()
-
-
-@contextlib.contextmanager
-def fixed_effects(*effects: str):
-    """Within the block, bakes do these FIXED_EFFECTS the thesis's fixed way."""
-    global _fixed
-    unknown = set(effects) - set(FIXED_EFFECTS)
-    if unknown:
-        raise ValueError(f"unknown fixed effect {', '.join(sorted(unknown))}: use "
-                         f"{', '.join(FIXED_EFFECTS)}")
-    previous, _fixed = _fixed, frozenset(effects)
-    try:
-        yield
-    finally:
-        _fixed = previous
-
-
-def is_fixed(effect: str) -> bool:
-    """Whether the bake does this effect the fixed way (fixed_effects)."""
-    return effect in _fixed
-
-
+Not a user setting: a bake is given them in BakeSettings.fixed_effects (Live's drafts, and
+the benchmarks and tests that measure what each decision is worth)."""
 def colour_match_flux(rsm: ReflectiveShadowMap, sun_color, limits: MatchLimits,
                       color_range: float, smoothed) -> tuple[np.ndarray, Decision]:
     """The flux the colour test compares and the decision: grey albedo skips the test,

@@ -7,52 +7,60 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from . import bounce, clustering, estimate, light_models
+from . import estimate, scene_decisions, setting_table
 from .decisions import Decision
 from .errors import BakeInputError
 from .matching import MatchLimits
 
-ENGINES = ("CYCLES", "EEVEE")
+ENGINES = setting_table.setting("engine").values
 """The renderers that capture the sun's view (bake/blender/capture.py)."""
-SHADOW_MODES = ("ON", "OFF", "AUTO")
-MODES = clustering.MODES + ("adaptive",)
-"""thesis and texel (clustering.py), adaptive: error-driven splitting to a light budget
-(refine.py)."""
+SHADOW_MODES = setting_table.setting("shadows").values
+DRAFT_MODE = "draft"
+"""Live's drafts only (bake/blender/live.py: grid_clustering's cubes); no panel or command
+offers it."""
+MODES = setting_table.MODE.values + (DRAFT_MODE,)
+"""adaptive: error-driven splitting to a light budget (refine.py); thesis and texel
+(clustering.py); draft."""
+
+
+def _default(name: str):
+    return setting_table.default(name)
 
 
 @dataclass(frozen=True)
 class BakeSettings:
-    """What a bake does. sun_name '' bakes every sun that renders.
+    """What a bake does; every default is the table's (setting_table.BAKE), the same the
+    panel's button and the command bake with. sun_name '' bakes every sun that renders."""
 
-    The defaults here are the thesis method's, the reference the core's tests and the
-    benchmarks are written against. What the panel and the command line bake by default is
-    the scene's settings' (properties/: adaptive spots)."""
-
-    sun_name: str = ""
-    engine: str = "CYCLES"
-    resolution: int = 256
-    mode: str = "thesis"
+    sun_name: str = _default("sun_name")
+    engine: str = _default("engine")
+    resolution: int = _default("resolution")
+    mode: str = _default("mode")
     limits: MatchLimits = field(default_factory=MatchLimits)
-    bounce_intensity: float = 1.0
-    light_budget: int = 0
-    shadows: str = "AUTO"
-    max_bounces: int = 1
+    bounce_intensity: float = _default("bounce_intensity")
+    light_budget: int = _default("light_budget")
+    shadows: str = _default("shadows")
+    max_bounces: int = _default("max_bounces")
     """Bounces of sun light the bake may simulate; 1 is the sun's first bounce only. Each
     further bounce is simulated only when its estimated light on the receivers exceeds
     bounce_threshold of the first bounce's (bake/blender/bounce_capture.py)."""
-    bounce_threshold: float = bounce.DEFAULT_THRESHOLD
-    drop_outside: bool = False
+    bounce_threshold: float = _default("bounce_threshold")
+    drop_outside: bool = _default("drop_outside")
     """Drop sun-lit texels that can light nothing inside the level (scene_decisions)."""
-    light_model: str = "SPOT"
-    diffuse_only: bool = True
+    light_model: str = _default("light_model")
+    diffuse_only: bool = _default("diffuse_only")
     """Keep the generated lights out of glossy reflections and volumes (bake/blender/emit.py
     _reach): diffuse bounce light makes no sharp highlight on a glossy floor."""
-    error_target: float = 0.0
+    error_target: float = _default("error_target")
     """adaptive mode: stop splitting once the estimated error is at most this fraction
     (0: spend the whole light budget)."""
-    volume_name: str = ""
+    volume_name: str = _default("volume_name")
     """The object whose bounds frame the sun's view (a bake volume: framing.py); '' frames
     the bulk of the level and leaves out strays far from it."""
+    fixed_effects: frozenset[str] = frozenset()
+    """Effects done the thesis's fixed way instead of decided for the level
+    (scene_decisions.FIXED_EFFECTS): Live's drafts, the benchmarks' ablations and tests; no
+    panel or command offers them."""
 
     def validated(self) -> "BakeSettings":
         """These settings, or a BakeInputError saying which one is out of range."""
@@ -61,51 +69,26 @@ class BakeSettings:
             raise BakeInputError(problem)
         return self
 
+    def is_fixed(self, effect: str) -> bool:
+        """Whether this bake does the effect the thesis's fixed way (fixed_effects)."""
+        return effect in self.fixed_effects
+
     def as_dict(self) -> dict:
-        return asdict(self)
+        figures = asdict(self)
+        figures["fixed_effects"] = sorted(self.fixed_effects)
+        return figures
 
 
 def _problems(settings: BakeSettings):
     """A message for each setting out of its range, in the order the panel shows them."""
-    s = settings
-    if s.engine not in ENGINES:
-        yield f"unknown engine {s.engine!r}: use CYCLES or EEVEE"
-    if s.mode not in MODES:
-        yield f"unknown mode {s.mode!r}: use thesis, texel or adaptive"
-    if s.light_model not in light_models.LIGHT_MODELS:
-        yield (f"unknown light model {s.light_model!r}: use "
-               f"{', '.join(light_models.LIGHT_MODELS)}")
-    if not (np.isfinite(s.error_target) and 0.0 <= s.error_target < 1.0):
-        yield f"error target {s.error_target} must be a fraction in 0..1"
-    yield from _limit_problems(s.limits)
-    # Blender renders no fewer than 4 pixels a side.
-    if not 4 <= s.resolution <= 8192:
-        yield f"resolution {s.resolution} is out of range 4..8192"
-    if not (np.isfinite(s.bounce_intensity) and s.bounce_intensity >= 0.0):
-        yield f"bounce intensity {s.bounce_intensity} must be 0 or more"
-    if s.light_budget < 0:
-        yield f"light budget {s.light_budget} must be 0 (none) or more"
-    if s.shadows not in SHADOW_MODES:
-        yield f"unknown shadow mode {s.shadows!r}: use ON, OFF or AUTO"
-    if not 1 <= s.max_bounces <= bounce.MAX_BOUNCES:
-        yield f"max bounces {s.max_bounces} is out of range 1..{bounce.MAX_BOUNCES}"
-    if not (np.isfinite(s.bounce_threshold) and 0.0 <= s.bounce_threshold <= 1.0):
-        yield f"bounce threshold {s.bounce_threshold} must be 0..1"
-
-
-_LIMIT_RANGES = (("distance_m", "distance", np.inf), ("direction", "direction", 2.0),
-                 ("color", "colour", 2.0), ("depth_m", "plane depth", np.inf))
-"""Each matching limit's field, name and largest meaningful value: direction is 1 - n.n'
-and colour |c - c'| of unit vectors, neither more than 2; the metre limits any finite
-length. Every limit is more than 0."""
-
-
-def _limit_problems(limits: MatchLimits):
-    for field_name, name, high in _LIMIT_RANGES:
-        value = getattr(limits, field_name)
-        if not (np.isfinite(value) and 0.0 < value <= high):
-            yield (f"{name} limit {value:g} is out of range: it must be more than 0"
-                   + (f" and at most {high:g}" if np.isfinite(high) else " and finite"))
+    values = asdict(settings) | asdict(settings.limits)
+    if settings.mode == DRAFT_MODE:
+        values.pop("mode")
+    yield from setting_table.problems(values, setting_table.BAKE)
+    unknown = set(settings.fixed_effects) - set(scene_decisions.FIXED_EFFECTS)
+    if unknown:
+        yield (f"unknown fixed effect {', '.join(sorted(unknown))}: use "
+               f"{', '.join(scene_decisions.FIXED_EFFECTS)}")
 
 
 @dataclass

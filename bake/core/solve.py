@@ -105,7 +105,7 @@ def solve_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchL
         level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
         estimate.RECEIVERS, estimate.LANDING_SEED, level.reach_m)
         if adaptive and rsm.texel_count else None)
-    weighs = adaptive and not scene_decisions.is_fixed("choice")
+    weighs = adaptive and not settings.is_fixed("choice")
     own = THESIS_SHARE if weighs else 0.0
     solved = yield from steps.scaled(
         _solved_steps(rsm, settings, limits, level, sun_color, steering), 0.0, 1.0 - own)
@@ -127,7 +127,7 @@ def _solved_steps(rsm, settings: BakeSettings, limits, level: Level, sun_color, 
     solved = yield from _shaped_steps(rsm, settings, limits, level, sun_color,
                                       steering if settings.mode == "adaptive" else None,
                                       history)
-    if (settings.mode == "adaptive" and not scene_decisions.is_fixed("return")
+    if (settings.mode == "adaptive" and not settings.is_fixed("return")
             and solved.lights.count):
         solved = yield from _with_return_lights(rsm, settings, limits, level, sun_color,
                                                 steering, history, solved)
@@ -221,7 +221,7 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
                         "lower the resolution") from error
     if settings.mode == "adaptive":
         lights = _anchored(labels, rsm, local_m)
-        if scene_decisions.is_fixed("blind"):
+        if settings.is_fixed("blind"):
             return lights
         return (yield from _unblinded_steps(rsm, local_m, settings, receivers, lights, splits,
                                             decisions))
@@ -290,7 +290,7 @@ def _colour_match_flux(rsm, settings, limits, sun_color, decisions):
     """The flux (n, 3) W the colour test compares; its decision appended to decisions."""
     if settings.mode != "thesis":
         return rsm.flux_w
-    if scene_decisions.is_fixed("colour"):
+    if settings.is_fixed("colour"):
         match_flux, colour = rsm.flux_w, scene_decisions.fixed_colour_decision(
             limits, rsm.sun_name)
     else:
@@ -319,7 +319,7 @@ def _shaped_steps(rsm, settings, limits, level, sun_color, steering, history):
     local_m = rsm.positions_m - rsm.origin_m
     reach_m = reach.whole_level_m(level.reach_m)
     # The one-light-per-texel reference stays as the thesis has it: no merge, full reach.
-    if not scene_decisions.is_fixed("reach") and settings.mode != "texel" and lights.count:
+    if not settings.is_fixed("reach") and settings.mode != "texel" and lights.count:
         before = lights.count
         lights, reach_m, reached = scene_decisions.decide_reach(
             lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
@@ -330,18 +330,18 @@ def _shaped_steps(rsm, settings, limits, level, sun_color, steering, history):
             lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
     solved = SunLights(lights, limits, local_m, reach_m, np.zeros(0, dtype=bool), found)
     if settings.light_model == "AREA":
-        _shape_area_lights(solved, rsm, level.rays)
+        _shape_area_lights(solved, rsm, level.rays, settings.is_fixed("cover"))
     return solved
 
 
-def _shape_area_lights(solved: SunLights, rsm, rays: RayCaster) -> None:
+def _shape_area_lights(solved: SunLights, rsm, rays: RayCaster, whole: bool) -> None:
     """Each rectangle centred within its texels' extent, in its plane, then cut to what
-    geometry does not cover (covered.py)."""
+    geometry does not cover (covered.py), unless whole (the fixed effect "cover")."""
     lights, local_m = solved.lights, solved.local_m
     placed = area_lights.area_placement(lights, local_m, rsm.normals, rsm.surface_area_m2)
     lights = area_lights.moved(lights, placed.shift_m, local_m)
     sides_m = placed.sides_m
-    if not scene_decisions.is_fixed("cover") and lights.count:
+    if not whole and lights.count:
         sides_m, shift_m, cut = _uncovered(rays, rsm, lights, placed.clearance_m, placed.edges,
                                            sides_m)
         lights = area_lights.moved(lights, shift_m, local_m)

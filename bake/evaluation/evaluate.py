@@ -30,14 +30,14 @@ import numpy as np
 
 from ..blender import capture, emit, exr, render_scene
 from . import metrics, png
-from ..core import clustering
+from ..core import clustering, setting_table
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
 from ..core.steps import staged
 from ..blender.pipeline import bake_steps
 from ..blender.versions import eevee_engine_id
 
-EEVEE_MAX_LIGHTS = 4096
+EEVEE_MAX_LIGHTS = 4096  # EEVEE's own limit of lights in a scene
 """EEVEE shows at most this many lights at once (Blender 4.2 release notes)."""
 
 EvaluateProgress = Callable[[str], None]
@@ -61,28 +61,26 @@ class EvaluateSettings:
     """
 
     bake: BakeSettings = field(default_factory=BakeSettings)
-    image_px: int = 128
-    truth_samples: int = 256
-    light_samples: int = 256
+    image_px: int = setting_table.default("image_px")
+    truth_samples: int = setting_table.default("samples")
+    light_samples: int = setting_table.default("samples")
     eevee: bool = True
-    eevee_samples: int = 16
-    eevee_max_lights: int = EEVEE_MAX_LIGHTS
-    texel_resolution: int | None = None
+    eevee_samples: int = setting_table.default("eevee_samples")
+    eevee_max_lights: int = setting_table.default("eevee_max_lights")
+    texel_resolution: int | None = setting_table.default("texel_resolution")
     light_noise: bool = True
-    bounces: int = 1
+    bounces: int = setting_table.default("bounces")
 
     def validated(self) -> "EvaluateSettings":
+        """These settings, or a BakeInputError naming the first out of its range
+        (setting_table.EVALUATE; both render sample counts are the table's samples)."""
         self.bake.validated()
-        if not 8 <= self.image_px <= 4096:
-            raise BakeInputError(f"image size {self.image_px} px is out of range 8..4096")
-        for name in ("truth_samples", "light_samples", "eevee_samples"):
-            if not 1 <= getattr(self, name) <= 65536:
-                raise BakeInputError(f"{name.replace('_', ' ')} must be 1..65536")
-        if not 1 <= self.bounces <= 8:
-            raise BakeInputError(f"ground-truth bounces {self.bounces} is out of range 1..8")
-        if self.texel_resolution is not None and not 0 <= self.texel_resolution <= 8192:
-            raise BakeInputError(f"texel resolution {self.texel_resolution} is out of range "
-                                 "0..8192")
+        values = asdict(self)
+        for samples in ("truth_samples", "light_samples"):
+            values["samples"] = values.pop(samples)
+            problem = next(setting_table.problems(values, setting_table.EVALUATE), None)
+            if problem is not None:
+                raise BakeInputError(problem)
         return self
 
     @property
@@ -90,7 +88,7 @@ class EvaluateSettings:
         return self.bake.resolution if self.texel_resolution is None else self.texel_resolution
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        return asdict(self) | {"bake": self.bake.as_dict()}
 
 
 @dataclass
