@@ -140,7 +140,7 @@ def timed_bakes(temp: bpy.types.Scene, layer_name: str, settings: BakeSettings,
     for _ in range(count):
         with bpy.context.temp_override(scene=temp, view_layer=temp.view_layers[layer_name]):
             reports.append(pipeline.bake(bpy.context, settings))
-        ev._remove_baked(temp)
+        ev.remove_baked(temp)
     return reports
 
 

@@ -34,13 +34,13 @@ def block_boxes(seed: int = 0, blocks: int = 24, level_size_m: float = LEVEL_SIZ
 def build_block_level(seed: int = 0, blocks: int = 24):
     """Reset to an empty file and build the level (floor from (0, 0) to (12, 12) m, top at
     z = 0) with its sun; returns the scene."""
-    scene = scenes._reset()
+    scene = scenes.reset()
     size = LEVEL_SIZE_M
     floor = scenes.diffuse_material("Floor", (FLOOR_GREY,) * 3)
     scenes.box(scene, "Floor", (0.0, 0.0, -0.2), (size, size, 0.0), floor)
     for index, (low, high, albedo) in enumerate(block_boxes(seed, blocks)):
         material = scenes.diffuse_material(f"Block {index}", albedo)
         scenes.box(scene, f"Block {index}", low, high, material)
-    scenes._sun(scene, (0.0, 0.0, -1.0), 3.0)
-    scenes._camera(scene, (size / 2, -4.0, 9.0), (size / 2, size / 2, 0.0), 60.0)
+    scenes.sun(scene, (0.0, 0.0, -1.0), 3.0)
+    scenes.camera(scene, (size / 2, -4.0, 9.0), (size / 2, size / 2, 0.0), 60.0)
     return scene

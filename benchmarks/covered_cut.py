@@ -39,7 +39,7 @@ def _cluster_s(temp, layer_name: str, settings: BakeSettings, repeat: int) -> fl
         with bpy.context.temp_override(scene=temp, view_layer=temp.view_layers[layer_name]):
             report = bake(bpy.context, settings)
         fastest = min(fastest, report.seconds["cluster"])
-    ev._remove_baked(temp)
+    ev.remove_baked(temp)
     return fastest
 
 

@@ -60,7 +60,7 @@ EEVEE_VARIANTS = ("decided", "fixed", "reach", "shadows-on", "no-shadows")
 
 def build_textured() -> bpy.types.Scene:
     """An 8 m floor of noise-textured albedo, a grey back wall, a sun and a camera."""
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     floor_material = scenes.diffuse_material("Noise floor", (0.6, 0.5, 0.4))
     tree = floor_material.node_tree
     noise = tree.nodes.new("ShaderNodeTexNoise")
@@ -69,8 +69,8 @@ def build_textured() -> bpy.types.Scene:
     scenes.box(scene, "Floor", (-4.0, -4.0, -0.1), (4.0, 4.0, 0.0), floor_material)
     scenes.box(scene, "Wall", (-4.0, 4.0, 0.0), (4.0, 4.2, 3.0),
                scenes.diffuse_material("Wall", (0.7, 0.7, 0.7)))
-    scenes._sun(scene, (0.3, 0.6, -0.75), 3.0)
-    scenes._camera(scene, (0.0, -6.0, 3.0), (0.0, 2.0, 1.0), 60.0)
+    scenes.sun(scene, (0.3, 0.6, -0.75), 3.0)
+    scenes.camera(scene, (0.0, -6.0, 3.0), (0.0, 2.0, 1.0), 60.0)
     return scene
 
 

@@ -43,7 +43,7 @@ def _wall_with_openings(scene, name, y0, y1, x0, x1, z0, z1, openings, material)
 
 
 def build_nave() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     x, y, h, t = 20.0, 7.0, 16.0, 0.6
     scenes.box(scene, "Ground", (-30, -30, -0.4), (30, 30, 0.0), m["ground"])
@@ -60,13 +60,13 @@ def build_nave() -> bpy.types.Scene:
         for column in range(-16, 17, 4):
             scenes.box(scene, f"Pillar {column:+d} {row:+.1f}", (column - 0.4, row - 0.4, 0.0),
                        (column + 0.4, row + 0.4, h), m["stone"])
-    scenes._sun(scene, (0.15, 0.7, -0.7), 5.0)
-    scenes._camera(scene, (-18.5, 0.0, 1.7), (10.0, -1.0, 5.0), 75.0)
+    scenes.sun(scene, (0.15, 0.7, -0.7), 5.0)
+    scenes.camera(scene, (-18.5, 0.0, 1.7), (10.0, -1.0, 5.0), 75.0)
     return scene
 
 
 def build_storeys() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     x, y, storey, slab, t = 12.0, 6.0, 4.0, 0.4, 0.4
     scenes.box(scene, "Ground", (-30, -30, -0.4), (30, 30, 0.0), m["ground"])
@@ -88,8 +88,8 @@ def build_storeys() -> bpy.types.Scene:
         for column in range(-9, 10, 6):
             scenes.box(scene, f"Column {level} {column:+d}", (column - 0.3, -0.3, base),
                        (column + 0.3, 0.3, base + storey - slab), m["stone"])
-    scenes._sun(scene, (0.2, 0.8, -0.55), 5.0)
-    scenes._camera(scene, (-11.0, 5.0, 5.6), (6.0, -3.0, 4.4), 75.0)
+    scenes.sun(scene, (0.2, 0.8, -0.55), 5.0)
+    scenes.camera(scene, (-11.0, 5.0, 5.6), (6.0, -3.0, 4.4), 75.0)
     return scene
 
 

@@ -88,7 +88,7 @@ def case(temp, layer, truth, settings, directory, bake_settings, label, out, ref
             swap_to_area_lights(temp)
         render = ev.render_lights(temp, layer, "CYCLES", truth, settings, directory)
     finally:
-        ev._remove_baked(temp)
+        ev.remove_baked(temp)
     error = render.error
     print(f"  {label:34s} {report.lights:6d} lights: error {error.block_relative_l1:6.1%} "
           f"(per pixel {error.relative_l1:6.1%}), energy {error.energy_ratio:.3f}"

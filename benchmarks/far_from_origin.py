@@ -15,6 +15,7 @@ Run: .venv/bin/python benchmarks/far_from_origin.py [--eevee]
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import shutil
@@ -113,13 +114,17 @@ def bake_comparison(engine):
               f"{np.array_equal(near.labels, far.labels)}", flush=True)
 
 
-def main():
+def main(argv: list[str]) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--eevee", action="store_true",
+                        help="render the sun's view with EEVEE instead of Cycles")
+    args = parser.parse_args(argv)  # before registering: --help costs no Blender work
     indirect_spotlights.register()
-    engine = "EEVEE" if "--eevee" in sys.argv else "CYCLES"
+    engine = "EEVEE" if args.eevee else "CYCLES"
     print(f"Blender {bpy.app.version_string}")
     plane_errors(engine)
     bake_comparison(engine)
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

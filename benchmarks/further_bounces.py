@@ -39,7 +39,7 @@ def _bake_and_render(temp, layer, bake_settings, truth, settings, directory):
             report = bake(bpy.context, bake_settings)
         lights = ev.render_lights(temp, layer, "CYCLES", truth, settings, directory)
     finally:
-        ev._remove_baked(temp)
+        ev.remove_baked(temp)
     return report, lights
 
 

@@ -91,10 +91,10 @@ def nearest_in_front_m(rays: RenderedSurfaces, point_m: np.ndarray, normal: np.n
 def render_lights(temp: bpy.types.Scene, layer: str, names: list[str], settings,
                   directory: str) -> np.ndarray:
     """(h, w, 3) Cycles render of the named lights alone (DiffDir, as evaluate.py)."""
-    with ev._only_these_lights_render(temp, set(names)):
-        ev._configure(temp, layer, ev.image_size(temp.render, settings.image_px), "")
-        ev._configure_cycles(temp, settings.light_samples, bounces=0, seed=1)
-        passes, _ = ev._render(temp, layer, directory, "lights", ("diffuse_direct",))
+    with ev.only_these_lights_render(temp, set(names)):
+        ev.configure(temp, layer, ev.image_size(temp.render, settings.image_px), "")
+        ev.configure_cycles(temp, settings.light_samples, bounces=0, seed=1)
+        passes, _ = ev.render(temp, layer, directory, "lights", ("diffuse_direct",))
     return passes["diffuse_direct"]
 
 
@@ -181,7 +181,7 @@ def run(args) -> tuple[list[dict], np.ndarray]:
                                                  **level_suite.METHODS[method])
                     solved = bake(temp, layer, bake_settings)
                     row = measure(temp, layer, truth, objects, settings, directory, solved)
-                    ev._remove_baked(temp)
+                    ev.remove_baked(temp)
                     panels.append(picture(truth, row.pop("image")))
                     rows.append({"resolution": resolution, "method": method, **row})
                     print(line(rows[-1]), flush=True)
@@ -215,7 +215,8 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--resolutions", type=lambda t: [int(v) for v in t.split(",")],
                         default=[128, 256])
-    parser.add_argument("--methods", type=level_suite._list, default=["thesis", "spots", "area"])
+    parser.add_argument("--methods", type=level_suite.list_argument,
+                        default=["thesis", "spots", "area"])
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--samples", type=int, default=1024)
     parser.add_argument("--light-samples", type=int, default=128)

@@ -69,7 +69,7 @@ METHODS = {
     "area-own": dict(mode="adaptive", light_model="AREA"),
     "spots-on": dict(mode="adaptive", light_model="SPOT", shadows="ON"),
     "area-on": dict(mode="adaptive", light_model="AREA", shadows="ON"),
-    # Live's drafts (bake/blender/live.py _draft_settings, DRAFT_FIXED), and the thesis
+    # Live's drafts (bake/blender/live.py draft_settings, DRAFT_FIXED), and the thesis
     # drafts that they replaced.
     "draft": dict(mode="draft", shadows="ON"),
     "thesis-draft": dict(mode="thesis", shadows="ON"),
@@ -247,14 +247,16 @@ def table(rows: list[dict], command: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _list(text: str) -> list[str]:
+def list_argument(text: str) -> list[str]:
+    """The names of a comma-separated command-line value (empty parts dropped); other
+    scripts' parsers use it too, so that their --scenes and --methods read alike."""
     return [part for part in text.split(",") if part]
 
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenes", type=_list, default=list(SCENES))
-    parser.add_argument("--methods", type=_list, default=list(DEFAULT_METHODS))
+    parser.add_argument("--scenes", type=list_argument, default=list(SCENES))
+    parser.add_argument("--methods", type=list_argument, default=list(DEFAULT_METHODS))
     parser.add_argument("--resolution", type=int, default=128, help="RSM resolution")
     parser.add_argument("--size", type=int, default=64, help="camera image pixels (long side)")
     parser.add_argument("--samples", type=int, default=1024, help="ground truth samples")

@@ -107,12 +107,12 @@ def measure(scene_name: str, resolution: int, count: int, load: str, repeat: int
 def drafts_clustered_by(mode: str):
     """Within the block Live's drafts cluster in `mode` ("draft": as they ship; "thesis": as
     before the grid), everything else about them as it is."""
-    shipped = live._draft_settings
-    live._draft_settings = lambda settings: dataclasses.replace(shipped(settings), mode=mode)
+    shipped = live.draft_settings
+    live.draft_settings = lambda settings: dataclasses.replace(shipped(settings), mode=mode)
     try:
         yield
     finally:
-        live._draft_settings = shipped
+        live.draft_settings = shipped
 
 
 def main(argv: list[str]) -> int:

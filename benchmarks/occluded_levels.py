@@ -26,7 +26,7 @@ def _materials() -> dict:
 
 
 def build_cloister() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     inner, outer, t = 7.0, 10.0, 0.3  # courtyard half-size, walkway's outer edge, thickness
     scenes.box(scene, "Floor", (-outer - t, -outer - t, -t), (outer + t, outer + t, 0.0),
@@ -49,13 +49,13 @@ def build_cloister() -> bpy.types.Scene:
         for x, y in ((along, -inner), (inner, along), (-along, inner), (-inner, -along)):
             scenes.box(scene, f"Pillar {x:+.0f} {y:+.0f}", (x - 0.25, y - 0.25, 0.0),
                        (x + 0.25, y + 0.25, 4.0), m["stone"])
-    scenes._sun(scene, (0.3, 0.5, -0.8), 5.0)
-    scenes._camera(scene, (-8.5, -8.5, 1.7), (-8.5, 6.0, 2.0), 70.0)
+    scenes.sun(scene, (0.3, 0.5, -0.8), 5.0)
+    scenes.camera(scene, (-8.5, -8.5, 1.7), (-8.5, 6.0, 2.0), 70.0)
     return scene
 
 
 def build_hall() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     x, y, h, t = 12.0, 5.0, 8.0, 0.4
     scenes.box(scene, "Ground", (-40, -40, -t), (40, 40, 0.0), m["ground"])
@@ -76,8 +76,8 @@ def build_hall() -> bpy.types.Scene:
         for column in range(-9, 10, 3):
             scenes.box(scene, f"Pillar {column:+d} {row:+.1f}", (column - 0.3, row - 0.3, 0.0),
                        (column + 0.3, row + 0.3, h), m["stone"])
-    scenes._sun(scene, (0.1, 0.75, -0.65), 5.0)
-    scenes._camera(scene, (-11.0, 4.0, 1.7), (6.0, -2.0, 2.5), 75.0)
+    scenes.sun(scene, (0.1, 0.75, -0.65), 5.0)
+    scenes.camera(scene, (-11.0, 4.0, 1.7), (6.0, -2.0, 2.5), 75.0)
     return scene
 
 

@@ -116,7 +116,7 @@ def _bar(x0, x1, start, end, width_m):
 
 
 def build_basilica() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     x, nave, aisle, t = 20.0, 6.0, 5.0, 1.2  # half length, half nave, aisle width, walls
     outer = nave + aisle  # the aisles' outer walls' inner faces
@@ -157,13 +157,13 @@ def build_basilica() -> bpy.types.Scene:
                m["plaster"])
     _gable_roof(scene, "Nave roof", -x - t - 0.3, x + t + 0.3, -nave - 1.0, nave + 1.0,
                 h_nave + 0.4, h_nave + 5.0, 0.3, m["tile"])
-    scenes._sun(scene, (0.45, 0.55, -0.7), 5.0)
-    scenes._camera(scene, (18.0, 0.0, 1.7), (-12.0, -3.0, 6.0), 75.0)
+    scenes.sun(scene, (0.45, 0.55, -0.7), 5.0)
+    scenes.camera(scene, (18.0, 0.0, 1.7), (-12.0, -3.0, 6.0), 75.0)
     return scene
 
 
 def build_castle() -> bpy.types.Scene:
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     m = _materials()
     x, y, t, h = 15.0, 6.0, 2.0, 9.0  # half length, half width, walls, wall height
     scenes.box(scene, "Ground", (-35, -35, -0.4), (35, 35, 0.0), m["ground"])
@@ -196,8 +196,8 @@ def build_castle() -> bpy.types.Scene:
         verts += [(vx + t, vy, vz) for vx, vy, vz in verts]
         faces = [(0, 2, 1), (3, 4, 5), (0, 1, 4, 3), (1, 2, 5, 4), (2, 0, 3, 5)]
         scenes.mesh_object(scene, f"Gable {side}", verts, faces, m["stone"])
-    scenes._sun(scene, (-0.3, 0.75, -0.55), 5.0)
-    scenes._camera(scene, (-13.5, 3.5, 1.7), (8.0, -3.0, 3.0), 75.0)
+    scenes.sun(scene, (-0.3, 0.75, -0.55), 5.0)
+    scenes.camera(scene, (-13.5, 3.5, 1.7), (8.0, -3.0, 3.0), 75.0)
     return scene
 
 

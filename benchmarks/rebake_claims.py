@@ -19,6 +19,7 @@ Run: .venv/bin/python benchmarks/rebake_claims.py [cornell interior outdoor samu
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
@@ -109,18 +110,23 @@ def finer(path: str, mode: str, model: str, resolution: int) -> tuple[float, flo
 
 
 def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("scenes", nargs="*", metavar="SCENE",
+                        help="suite scenes in out/suite/ (default: the four)")
+    scenes = parser.parse_args(argv).scenes or ["cornell", "interior", "outdoor", "samurai"]
+    # Parsed before registering, so that --help costs no Blender work.
     indirect_spotlights.register()
     seen: dict = {}
     _observe(seen)
     print("scene      bake            lights  kept  found  extra")
-    for name in argv or ["cornell", "interior", "outdoor", "samurai"]:
+    for name in scenes:
         path = os.path.join(ROOT, "out", "suite", f"{name}.blend")
         for mode, model in KINDS:
             count, kept, found, extra = measure(path, mode, model, seen)
             print(f"{name:10s} {mode:8s} {model:5s}  {count:6d} {kept:5d}  {found:.3f}  {extra:.3f}",
                   flush=True)
     print("\nkept at RSM 128, re-baked finer: claimed / kept, total")
-    for name in argv or ["cornell", "interior", "outdoor", "samurai"]:
+    for name in scenes:
         path = os.path.join(ROOT, "out", "suite", f"{name}.blend")
         for mode, model in (("adaptive", "AREA"), ("thesis", "SPOT")):
             cells = [finer(path, mode, model, resolution) for resolution in (192, 256)]

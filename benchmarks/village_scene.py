@@ -64,7 +64,7 @@ def _stairs(scene, name, x0, y0, width_m, steps, rise_m, run_m, material):
 def build_village() -> bpy.types.Scene:
     """The village in a fresh empty file: seven houses 3-5 m high under 28-36 degree roofs,
     a 3 m vault, a 3.6 m terrace of 12 steps; a sun from the south-west, 55 degree camera."""
-    scene = scenes._reset((4, 3))
+    scene = scenes.reset((4, 3))
     grey = scenes.diffuse_material("Village grey", (0.6, 0.6, 0.6))
     scenes.mesh_object(scene, "Ground",
                        [(-30, -30, 0), (30, -30, 0), (30, 30, 0), (-30, 30, 0)],
@@ -83,6 +83,6 @@ def build_village() -> bpy.types.Scene:
                            (x0 + 6.0, y0 + 7.0, height_m), grey)
                 _tiled_gable(scene, f"Roof {house}", x0, y0, 6.0, 7.0, height_m,
                              28.0 + 4.0 * (house % 3), grey)
-    scenes._sun(scene, (0.4, -0.3, -0.85), 5.0)
-    scenes._camera(scene, (-32.0, -38.0, 26.0), (0.0, 0.0, 0.0), 55.0)
+    scenes.sun(scene, (0.4, -0.3, -0.85), 5.0)
+    scenes.camera(scene, (-32.0, -38.0, 26.0), (0.0, 0.0, 0.0), 55.0)
     return scene

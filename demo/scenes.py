@@ -49,7 +49,8 @@ def box(scene, name: str, low, high, material) -> bpy.types.Object:
     return mesh_object(scene, name, verts, faces, material)
 
 
-def _reset(resolution=(1, 1)) -> bpy.types.Scene:
+def reset(resolution=(1, 1)) -> bpy.types.Scene:
+    """An empty file with a black world, its output 1000 x `resolution` pixels; the scene."""
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     world = make_black(bpy.data.worlds.new("Black"))
@@ -59,7 +60,8 @@ def _reset(resolution=(1, 1)) -> bpy.types.Scene:
     return scene
 
 
-def _sun(scene, direction, strength_w_m2: float) -> bpy.types.Object:
+def sun(scene, direction, strength_w_m2: float) -> bpy.types.Object:
+    """A sharp sun (angle 0) shining along `direction` at this strength, in the scene."""
     data = bpy.data.lights.new("Sun", "SUN")
     data.energy = strength_w_m2
     data.angle = 0.0
@@ -70,7 +72,8 @@ def _sun(scene, direction, strength_w_m2: float) -> bpy.types.Object:
     return ob
 
 
-def _camera(scene, location, target, angle_deg: float) -> bpy.types.Object:
+def camera(scene, location, target, angle_deg: float) -> bpy.types.Object:
+    """The scene's camera: at `location`, looking at `target`, with this field of view."""
     data = bpy.data.cameras.new("Camera")
     data.angle = math.radians(angle_deg)
     ob = bpy.data.objects.new("Camera", data)
@@ -86,7 +89,7 @@ def build_interior() -> bpy.types.Scene:
     """A 6 x 4 x 3 m room with 0.2 m walls, a 1.6 x 1.4 m window in its south wall (-y), a
     table and a cabinet. The sun shines in through the window onto the floor; everything
     else is lit by the bounce."""
-    scene = _reset((4, 3))
+    scene = reset((4, 3))
     floor = diffuse_material("Oak floor", (0.55, 0.36, 0.2))
     plaster = diffuse_material("Plaster", (0.8, 0.78, 0.72))
     blue = diffuse_material("Blue wall", (0.15, 0.25, 0.6))
@@ -105,14 +108,14 @@ def build_interior() -> bpy.types.Scene:
         box(scene, name, low, high, plaster)
     box(scene, "Table", (0.6, -0.2, 0.0), (1.8, 0.6, 0.75), plaster)
     box(scene, "Cabinet", (-2.9, 0.8, 0.0), (-2.4, 1.9, 1.8), red)
-    _sun(scene, (0.35, 0.8, -0.5), 5.0)
-    _camera(scene, (2.6, -1.7, 1.6), (-1.0, 1.2, 0.9), 75.0)
+    sun(scene, (0.35, 0.8, -0.5), 5.0)
+    camera(scene, (2.6, -1.7, 1.6), (-1.0, 1.2, 0.9), 75.0)
     return scene
 
 
 def build_outdoor() -> bpy.types.Scene:
     """A 24 x 24 m grey-green ground with coloured blocks, under a sun 40 degrees high."""
-    scene = _reset((4, 3))
+    scene = reset((4, 3))
     ground = diffuse_material("Ground", (0.35, 0.4, 0.3))
     colours = {"Red": (0.75, 0.1, 0.08), "Yellow": (0.8, 0.7, 0.1), "Blue": (0.1, 0.2, 0.7),
                "White": (0.85, 0.85, 0.85), "Green": (0.15, 0.6, 0.2)}
@@ -124,8 +127,8 @@ def build_outdoor() -> bpy.types.Scene:
                             ("White", (-3.5, -3, 0), (-1.5, -1, 1.0)),
                             ("Green", (3.5, -2, 0), (4.5, 3, 3.0))):
         box(scene, f"{name} block", low, high, materials[name])
-    _sun(scene, (-0.55, 0.45, -0.64), 5.0)
-    _camera(scene, (5.5, -9.0, 3.2), (0.0, 1.0, 1.0), 55.0)
+    sun(scene, (-0.55, 0.45, -0.64), 5.0)
+    camera(scene, (5.5, -9.0, 3.2), (0.0, 1.0, 1.0), 55.0)
     return scene
 
 
@@ -133,7 +136,7 @@ def build_samurai(obj_path: str) -> bpy.types.Scene:
     """The pybullet samurai monastery (about 125 x 121 x 30 m, 124,990 triangles), every
     material replaced by a pure diffuse one of its own Kd (a 0.64 grey: the file's specular
     Ks would add a glossy bounce that the baked lights do not model)."""
-    scene = _reset((4, 3))
+    scene = reset((4, 3))
     bpy.ops.wm.obj_import(filepath=obj_path)
     grey = diffuse_material("Monastery grey", (0.64, 0.64, 0.64))
     for ob in scene.objects:
@@ -141,6 +144,6 @@ def build_samurai(obj_path: str) -> bpy.types.Scene:
             ob.data.materials.clear()
             ob.data.materials.append(grey)
             ob.select_set(False)
-    _sun(scene, (0.45, 0.35, -0.82), 5.0)
-    _camera(scene, (-20.0, -30.0, 18.0), (10.0, 5.0, 2.0), 60.0)
+    sun(scene, (0.45, 0.35, -0.82), 5.0)
+    camera(scene, (-20.0, -30.0, 18.0), (10.0, 5.0, 2.0), 60.0)
     return scene

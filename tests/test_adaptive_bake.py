@@ -93,13 +93,13 @@ def test_area_lights_over_a_lit_floor_light_the_floor_as_cycles_does(addon):
     # lies under an area light of the floor's own bake. With Cycles' MIS on for them (areas
     # then) the floor measured 14-18 % darker than the ground truth here (BSDF rays stop at
     # the back of the light overhead); with MIS off, within the noise.
-    scene = scenes._reset((1, 1))
+    scene = scenes.reset((1, 1))
     grey = scenes.diffuse_material("Grey floor", (0.3, 0.3, 0.3))
     white = scenes.diffuse_material("White wall", (0.8, 0.8, 0.8))
     scenes.box(scene, "Floor", (-3, -3, -0.2), (3, 3, 0), grey)
     scenes.box(scene, "Wall", (-1.5, 0, 0), (1.5, 0.2, 3), white)
-    scenes._sun(scene, (0.0, 0.6, -0.8), 5.0)
-    camera = scenes._camera(scene, (0, -0.6, 4), (0, -0.6, 0), 60.0)
+    scenes.sun(scene, (0.0, 0.6, -0.8), 5.0)
+    camera = scenes.camera(scene, (0, -0.6, 4), (0, -0.6, 0), 60.0)
     camera.data.type = "ORTHO"
     camera.data.ortho_scale = 1.0
     bpy.context.view_layer.update()

@@ -272,7 +272,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
             held.final.close()
             held.final = None
         held.changed = False
-        draft = _draft_settings(settings)
+        draft = draft_settings(settings)
         with _OwnUpdates(held, context):
             report = pipeline.bake(context, draft, estimate=False, reuse=held.reuse)
         held.drafts += 1
@@ -299,7 +299,7 @@ def _advance(held: _Session, context: bpy.types.Context) -> float:
     return BUSY_S
 
 
-def _draft_settings(settings: BakeSettings) -> BakeSettings:
+def draft_settings(settings: BakeSettings) -> BakeSettings:
     """A draft of these settings: the sun's view at DRAFT_RESOLUTION (or lower, as chosen),
     clustered into the cubes of a grid (mode "draft": at most
     grid_clustering.DRAFT_LIGHTS lights in one pass over the texels, where the thesis's

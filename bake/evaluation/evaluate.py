@@ -175,11 +175,11 @@ def evaluation_scene(scene: bpy.types.Scene):
         with render_scene.black_world(temp, "evaluate"):
             yield temp
     finally:
-        _remove_baked(temp)
+        remove_baked(temp)
         bpy.data.scenes.remove(temp)
 
 
-def _remove_baked(temp: bpy.types.Scene) -> None:
+def remove_baked(temp: bpy.types.Scene) -> None:
     """Delete the lights baked into the temporary scene, and their collection."""
     collection = temp.indirect_spotlights.collection
     emit.remove_generated(temp)
@@ -189,7 +189,7 @@ def _remove_baked(temp: bpy.types.Scene) -> None:
 
 
 @contextlib.contextmanager
-def _only_these_lights_render(scene: bpy.types.Scene, keep: set[str]):
+def only_these_lights_render(scene: bpy.types.Scene, keep: set[str]):
     """Hide every lamp of the scene except those named in `keep` for one render; restores
     every hide_render as it was."""
     lamps = [ob for ob in scene.objects if ob.type == "LIGHT"]
@@ -218,7 +218,8 @@ def image_size(render: bpy.types.RenderSettings, image_px: int) -> tuple[int, in
     return (max(1, round(image_px * width / longer)), max(1, round(image_px * height / longer)))
 
 
-def _configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], path: str) -> None:
+def configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], path: str) -> None:
+    """Set the scene to render `size` pixels into a plain EXR with the passes compared here."""
     render = scene.render
     capture.plain_exr_output(render, size, path)
     render.use_simplify = False
@@ -230,7 +231,8 @@ def _configure(scene: bpy.types.Scene, layer_name: str, size: tuple[int, int], p
     layer.use_pass_diffuse_indirect = True
 
 
-def _configure_cycles(scene: bpy.types.Scene, samples: int, bounces: int, seed: int) -> None:
+def configure_cycles(scene: bpy.types.Scene, samples: int, bounces: int, seed: int) -> None:
+    """Set Cycles to an unbiased, repeatable render: fixed seed, no denoise, clamp or cut."""
     scene.render.engine = "CYCLES"
     cycles = scene.cycles
     cycles.device = "CPU"
@@ -266,8 +268,8 @@ def _configure_eevee(scene: bpy.types.Scene, samples: int) -> None:
     eevee.use_shadows = True
 
 
-def _render(scene: bpy.types.Scene, layer_name: str, directory: str, name: str,
-            passes: tuple[str, ...]) -> tuple[dict[str, np.ndarray], float]:
+def render(scene: bpy.types.Scene, layer_name: str, directory: str, name: str,
+           passes: tuple[str, ...]) -> tuple[dict[str, np.ndarray], float]:
     """Render the scene's camera view; returns the passes (h, w, 3|1) and the seconds taken."""
     path = os.path.join(directory, f"{name}.exr")
     scene.render.filepath = path
@@ -304,11 +306,11 @@ def _truth_steps(temp: bpy.types.Scene, layer_name: str, suns: list[str],
         if seed > 1:
             yield 0.5
         # Per render, so that between the two every lamp is as the user left it.
-        with _only_these_lights_render(temp, set(suns)):
-            _configure(temp, layer_name, size, "")
-            _configure_cycles(temp, settings.truth_samples, bounces=settings.bounces, seed=seed)
-            passes, took = _render(temp, layer_name, directory, f"truth_{seed}",
-                                   ("diffuse_indirect", "depth"))
+        with only_these_lights_render(temp, set(suns)):
+            configure(temp, layer_name, size, "")
+            configure_cycles(temp, settings.truth_samples, bounces=settings.bounces, seed=seed)
+            passes, took = render(temp, layer_name, directory, f"truth_{seed}",
+                                  ("diffuse_indirect", "depth"))
         images.append(passes["diffuse_indirect"])
         seconds.append(took)
         if mask is None:
@@ -337,15 +339,15 @@ def render_lights(temp: bpy.types.Scene, layer_name: str, engine: str, truth: Tr
     size = image_size(temp.render, settings.image_px)
     seeds = (1, 2) if engine == "CYCLES" and settings.light_noise else (1,)
     images, took = [], 0.0
-    with _only_these_lights_render(temp, generated):
+    with only_these_lights_render(temp, generated):
         for seed in seeds:
-            _configure(temp, layer_name, size, "")
+            configure(temp, layer_name, size, "")
             if engine == "CYCLES":
-                _configure_cycles(temp, settings.light_samples, bounces=0, seed=seed)
+                configure_cycles(temp, settings.light_samples, bounces=0, seed=seed)
             else:
                 _configure_eevee(temp, settings.eevee_samples)
-            passes, seconds = _render(temp, layer_name, directory, f"lights_{engine}_{seed}",
-                                      ("diffuse_direct",))
+            passes, seconds = render(temp, layer_name, directory, f"lights_{engine}_{seed}",
+                                     ("diffuse_direct",))
             images.append(passes["diffuse_direct"])
             took = took or seconds  # the time of one render
     if images[0].shape != truth.image.shape:
@@ -392,7 +394,7 @@ def _bake_and_render_steps(temp: bpy.types.Scene, layer_name: str,
                 eevee_render.image, cycles.image, truth.mask)
     finally:
         steps.close()
-        _remove_baked(temp)
+        remove_baked(temp)
     return BakeEvaluation(report=report, cycles=cycles, eevee=eevee_render)
 
 

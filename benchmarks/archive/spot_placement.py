@@ -14,7 +14,7 @@ gets the same test:
 and only where that texel has more room than the spot had. Shadows are decided again for the
 moved lights. Everything else is benchmarks/level_suite.py's (its arguments follow the rule).
 
-Run: .venv/bin/python benchmarks/spot_placement.py RULE --resolution 256 --methods spots
+Run: .venv/bin/python benchmarks/archive/spot_placement.py RULE --resolution 256 --methods spots
        --scenes hall,cornell,interior,nave [--out out/spot_placement]
      RULE: none | max | NEAR,TARGET (fractions of r, e.g. 0.5,0.5)
 """
@@ -27,7 +27,8 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Archived: the siblings it imports (level_suite, ...) are in benchmarks/, one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import level_suite  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
 from indirect_spotlights.bake.core import bounce, estimate, light_models, solve  # noqa: E402
@@ -81,6 +82,9 @@ def placed(rule: str, lights, rsm, level: solve.Level) -> tuple[np.ndarray, int,
 
 
 def main(argv: list[str]) -> int:
+    if not argv or argv[0] in ("-h", "--help"):  # else RULE "--help" would run the suite
+        print("usage: " + __doc__.split("Run: ", 1)[1].strip())
+        return 0
     rule, rest = argv[0], argv[1:]
     original = pipeline.solve_steps
 

@@ -7,7 +7,7 @@ clustering's arguments; then refine.adaptive_label_steps runs 3 times each way, 
 with NumPy's BLAS held to one thread as the bake holds it. Prints the fastest of each and
 whether the labels are the same.
 
-Run: .venv/bin/python benchmarks/threaded_kernel.py [--scenes cornell,level]
+Run: .venv/bin/python benchmarks/archive/threaded_kernel.py [--scenes cornell,level]
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from concurrent.futures import ThreadPoolExecutor
 import bpy
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Archived: the siblings it imports (level_suite, ...) are in benchmarks/, one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
 from indirect_spotlights.bake.core import clustering, estimate, refine, threads  # noqa: E402

@@ -8,7 +8,7 @@ only on the spots whose nearest surface in front (rays over the hemisphere) is n
 a share of r, the spots staying where they are. An experiment, not the product: the bake
 emits spots of radius 0.
 
-Run: .venv/bin/python benchmarks/spot_radius.py [--scenes hall,cornell,interior,nave]
+Run: .venv/bin/python benchmarks/archive/spot_radius.py [--scenes hall,cornell,interior,nave]
         [--resolution 256] [--method spots] [--size 64] [--samples 1024] [--light-samples 128]
 """
 
@@ -23,7 +23,8 @@ import tempfile
 import bpy
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Archived: the siblings it imports (level_suite, ...) are in benchmarks/, one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import emit  # noqa: E402
 from indirect_spotlights.bake.blender.surfaces import RenderedSurfaces  # noqa: E402
@@ -77,7 +78,7 @@ def run_scene(name: str, args) -> list[str]:
                 rows.append(f"| {name} | {label} | {int(given.sum())} of {len(spots)} | "
                             f"{error.block_relative_l1:.1%} | {error.energy_ratio:.3f} |")
                 print(rows[-1], flush=True)
-            ev._remove_baked(temp)
+            ev.remove_baked(temp)
     finally:
         shutil.rmtree(directory, ignore_errors=True)
     return rows
@@ -85,7 +86,7 @@ def run_scene(name: str, args) -> list[str]:
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenes", type=level_suite._list,
+    parser.add_argument("--scenes", type=level_suite.list_argument,
                         default=["hall", "cornell", "interior", "nave"])
     parser.add_argument("--resolution", type=int, default=256)
     parser.add_argument("--method", default="spots", choices=["thesis", "spots"])
@@ -95,7 +96,7 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     indirect_spotlights.register()
     rows = [row for name in args.scenes for row in run_scene(name, args)]
-    print(f"\n`benchmarks/spot_radius.py {' '.join(argv)}`\n\n| scene | radius r given to | "
+    print(f"\n`benchmarks/archive/spot_radius.py {' '.join(argv)}`\n\n| scene | radius r given to | "
           "spots with a radius | error | energy |\n|---|---|---|---|---|")
     print("\n".join(rows))
     return 0
