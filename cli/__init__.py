@@ -331,12 +331,14 @@ def _checked_paths(args, open_file: bool) -> str:
         raise _CommandError("give --output FILE.blend or --in-place", EXIT_USAGE)
     if not args.in_place:
         _not_the_input(output, source, "--output", "give --in-place to bake over the input")
+    _not_a_library(output, "--output")
     _writable_file(output, "--output")
     if args.json and args.json != "-":
         _not_the_input(args.json, source, "--json", "name another file for the report")
         if _same_file(args.json, output):
             raise _CommandError(f"--json {args.json} is the output .blend too: name another "
                                 "file for the report", EXIT_USAGE)
+        _not_a_library(args.json, "--json")
         _writable_file(args.json, "--json")
     return output
 
@@ -357,10 +359,23 @@ def _not_the_input(path: str, source: str, option: str, advice: str) -> None:
         raise _CommandError(f"{option} {path} is the input file: {advice}", EXIT_USAGE)
 
 
+def _not_a_library(path: str, option: str) -> None:
+    """Refuse (EXIT_USAGE) a path that is a library the open file links: writing it would
+    replace what the level is made of (its next bake would find no sun)."""
+    import bpy
+
+    for library in bpy.data.libraries:
+        linked = os.path.abspath(bpy.path.abspath(library.filepath, library=library.library))
+        if _same_file(path, linked):
+            raise _CommandError(f"{option} {path} is the library '{library.name}' that the "
+                                "input links: name another file", EXIT_USAGE)
+
+
 def _writable_file(path: str, option: str) -> None:
     """Refuse (EXIT_USAGE) a path whose folder cannot be written to, that is a folder, a
     symbolic link or no regular file (a device, a pipe): the result is written beside it and
     renamed into place, which would replace the link or the device by a regular file."""
+    _utf8_path(path, option)
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
         raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
@@ -549,8 +564,20 @@ def _first_line(error: BaseException) -> str:
     return text[-1] if text else type(error).__name__
 
 
+def _utf8_path(path: str, what: str) -> None:
+    """Refuse (EXIT_USAGE) a path Blender cannot take: one whose bytes are not UTF-8 (the
+    shell passes them through as they are; Blender decodes paths as UTF-8)."""
+    try:
+        path.encode("utf-8")
+    except UnicodeEncodeError as error:
+        shown = os.fsencode(path).decode("utf-8", "backslashreplace")
+        raise _CommandError(f"{what} {shown} holds bytes that are not UTF-8, which Blender "
+                            "cannot read: rename it", EXIT_USAGE) from error
+
+
 def _open(path: str) -> None:
     import bpy
+    _utf8_path(path, "the input")
     if os.path.isdir(path):
         raise _CommandError(f"{path} is a folder, not a .blend file", EXIT_USAGE)
     if not os.path.isfile(path):

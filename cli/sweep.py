@@ -25,7 +25,7 @@ def sweep_values(start: float, end: float, steps: float) -> list[float]:
     if not (math.isfinite(start) and math.isfinite(end)):
         raise ValueError(f"--sun-sweep START and END must be finite numbers, not {start:g} "
                          f"and {end:g}")
-    if steps != int(steps) or not 1 <= steps <= MAX_STEPS:
+    if not math.isfinite(steps) or steps != int(steps) or not 1 <= steps <= MAX_STEPS:
         raise ValueError(f"--sun-sweep STEPS must be a whole number 1..{MAX_STEPS}, not "
                          f"{steps:g}")
     return np.linspace(start, end, int(steps)).tolist()

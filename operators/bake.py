@@ -49,6 +49,17 @@ def per_texel_warning(context) -> str:
     return told + ". Deleting tens of thousands of lights takes minutes"
 
 
+_running: set[int] = set()
+"""The modal bakes and evaluations under way (their operators' ids): while one runs, no
+other may start, and Clear, Select and Show wait, so that none acts on half-made lights."""
+RUNNING_MESSAGE = "A bake or an evaluation is running: wait for it, or press Esc"
+
+
+def is_running() -> bool:
+    """Whether a modal bake or evaluation is under way."""
+    return bool(_running)
+
+
 class _BakeOperator:
     """Shared by Bake, Re-bake All and Evaluate: run now (execute), or step by step (modal)
     after a dialog where _dialog shows one. Each gives its steps (_new_steps: a generator of
@@ -63,6 +74,9 @@ class _BakeOperator:
     @classmethod
     def poll(cls, context):
         if context.scene is None or context.view_layer is None:
+            return False
+        if is_running():
+            cls.poll_message_set(RUNNING_MESSAGE)
             return False
         if not scene_has_sun(context.scene):  # cheap: the panel polls on every redraw
             cls.poll_message_set("The scene has no sun lamp: add one, and its light "
@@ -117,6 +131,7 @@ class _BakeOperator:
         """Start the steps: one per timer event, the progress bar and the status bar following
         them, until they end or Esc closes them (modal)."""
         self._steps = self._new_steps(context)
+        _running.add(id(self))
         wm = context.window_manager
         wm.progress_begin(0, 100)
         self._timer = wm.event_timer_add(0.01, window=context.window)
@@ -124,6 +139,7 @@ class _BakeOperator:
         return {"RUNNING_MODAL"}
 
     def _stop(self, context):
+        _running.discard(id(self))
         wm = context.window_manager
         if self._timer is not None:
             wm.event_timer_remove(self._timer)

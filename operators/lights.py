@@ -6,6 +6,7 @@ import bpy
 
 from ..bake.blender.emit import generated_lights, record_visibility, remove_generated
 from ..properties import has_generated_lights
+from .bake import RUNNING_MESSAGE, is_running
 
 
 class _OnGeneratedLights:
@@ -13,6 +14,9 @@ class _OnGeneratedLights:
 
     @classmethod
     def poll(cls, context):
+        if is_running():
+            cls.poll_message_set(RUNNING_MESSAGE)
+            return False
         if context.scene is None or not has_generated_lights(context.scene):
             cls.poll_message_set("No bounce lights in this scene: bake first")
             return False
@@ -28,6 +32,12 @@ class INDIRECT_SPOTLIGHTS_OT_clear(_OnGeneratedLights, bpy.types.Operator):
     bl_description = ("Delete every generated bounce light in this scene, kept ones too, and "
                       "forget what was deleted")
     bl_options = {"REGISTER", "UNDO"}
+
+    def invoke(self, context, event):
+        count = context.scene.indirect_spotlights.light_count
+        return context.window_manager.invoke_confirm(
+            self, event, title="Clear Bounce Lights?", confirm_text="Clear", icon="WARNING",
+            message=f"Delete the scene's {count:,} bounce lights, kept and edited ones too")
 
     def execute(self, context):
         removed = remove_generated(context.scene)

@@ -6,6 +6,7 @@ import bpy
 
 from ..bake.blender import live
 from ..properties import scene_has_sun
+from .bake import RUNNING_MESSAGE, is_running
 from .bake import _interactive
 
 
@@ -28,6 +29,9 @@ class INDIRECT_SPOTLIGHTS_OT_live(bpy.types.Operator):
             return False
         if live.is_running(context.scene):
             return True  # stopping is always possible
+        if is_running():
+            cls.poll_message_set(RUNNING_MESSAGE)
+            return False
         if not scene_has_sun(context.scene):
             cls.poll_message_set("The scene has no sun lamp: add one, and its light "
                                  "bounces into lights")

@@ -29,6 +29,11 @@ def _sun_of_strength(strength):
     return build
 
 
+def _with_camera(scene):
+    builders.small_level(scene)
+    builders.camera(scene)
+
+
 _CASES = {
     # case: (scene, command, options after the input, exit code, words of the error line)
     "no sun": (_plane_only, "bake", [], 2, "no sun lamp"),
@@ -44,6 +49,17 @@ _CASES = {
                          "Direction (1 - cos) 5 is out of range"),
     "colour over 2": (builders.small_level, "bake", ["--color", "2.5"], 2,
                       "Color 2.5 is out of range"),
+    # Issue #36: each of these was a traceback or a misleading line.
+    "infinite sun": (_sun_of_strength(float("inf")), "bake", [], 2, "not finite"),
+    "sun of no number": (_sun_of_strength(float("nan")), "bake", [], 2, "not finite"),
+    "tiny distance": (builders.small_level, "bake", ["--distance", "1e-320"], 2,
+                      "is out of range 1e-06 or more"),
+    "huge budget": (builders.small_level, "bake", ["--budget", "100000000"], 2,
+                    "Light Budget 100000000 is out of range 0..1000000"),
+    "volume is the sun": (builders.small_level, "bake", ["--volume", "Sun"], 2,
+                          "the bake volume 'Sun' is a lamp"),
+    "volume is the camera": (_with_camera, "bake", ["--volume", "Camera"], 2,
+                             "the bake volume 'Camera' is a camera"),
 }
 """(test_cli.py's test_failed_save_leaves_neither_file has exit 1, a bake that failed.)"""
 

@@ -195,3 +195,54 @@ def test_evaluate_never_writes_its_figures_over_the_input(level_file, tmp_path, 
     lines = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
     assert len(lines) == 1 and "is the input file" in lines[0], lines
     assert _digest(level_file) == before
+
+
+def _level_linking_its_sun(tmp_path) -> tuple[str, str]:
+    """A library holding the sun, and a level that links it: (level, library) paths."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    builders.sun(bpy.context.scene, direction=(0.3, 0.2, -1.0), name="Linked Sun")
+    library = str(tmp_path / "sun_library.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    builders.plane(bpy.context.scene, size=8.0, rgb=(0.8, 0.8, 0.8))
+    with bpy.data.libraries.load(library, link=True) as (source, linked):
+        linked.objects = ["Linked Sun"]
+    for ob in linked.objects:
+        bpy.context.scene.collection.objects.link(ob)
+    level = str(tmp_path / "level.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=level)
+    return level, library
+
+
+@pytest.mark.parametrize("option", ["--output", "--json"])
+def test_a_library_the_level_links_is_never_written(addon, tmp_path, capsys, option):
+    # Issue #36: --output naming the linked library replaced it, and the next bake found no
+    # sun. Refused before the bake, the library as it was.
+    level, library = _level_linking_its_sun(tmp_path)
+    before = _digest(library)
+    argv = ["bake", level, "--resolution", "16"]
+    argv += (["--output", library] if option == "--output"
+             else ["--output", str(tmp_path / "baked.blend"), "--json", library])
+    assert cli.run(argv, open_file=True) == cli.EXIT_USAGE
+    lines = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(lines) == 1 and "is the library 'sun_library.blend'" in lines[0], lines
+    assert _digest(library) == before and not os.path.exists(tmp_path / "baked.blend")
+
+
+def test_a_path_whose_bytes_are_not_utf8_is_refused_in_one_line(level_file, tmp_path, capsys):
+    # Issue #36: a 0xff byte in the input's name was exit 1 with "'utf-8' codec can't
+    # decode byte 0xff". Blender reads paths as UTF-8; the shell hands such bytes on as
+    # they are (os.fsdecode's surrogates).
+    import shutil
+
+    odd = os.fsdecode(os.fsencode(str(tmp_path)) + b"/lev\xffel.blend")
+    shutil.copyfile(level_file, odd)
+    assert cli.run(["bake", odd, "--output", str(tmp_path / "baked.blend")],
+                   open_file=True) == cli.EXIT_USAGE
+    lines = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(lines) == 1 and "not UTF-8" in lines[0] and "lev\\xffel" in lines[0], lines
+    assert cli.run(["bake", level_file, "--output", odd + ".out.blend"],
+                   open_file=True) == cli.EXIT_USAGE
+    lines = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(lines) == 1 and "--output" in lines[0] and "not UTF-8" in lines[0], lines
+    assert not os.path.exists(tmp_path / "baked.blend")

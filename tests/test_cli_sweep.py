@@ -83,6 +83,8 @@ def test_an_animated_sun_is_swept_by_frames(addon, tmp_path):
     (("0", "30", "0"), [], "STEPS must be a whole number"),
     (("0", "30", "2.5"), [], "STEPS must be a whole number"),
     (("0", "inf", "3"), [], "must be finite"),
+    (("0", "10", "inf"), [], "STEPS must be a whole number"),  # a traceback before
+    (("0", "10", "nan"), [], "STEPS must be a whole number"),
     (("0", "30", "3"), ["--sun", "Nope"], "no sun lamp named 'Nope'"),
     (("0", "30", "3"), ["second sun"], "the scene has 2; name one with --sun"),
 ])

@@ -47,6 +47,10 @@ def _shadow_switched(ob):
     ob.data.use_shadow = not ob.data.use_shadow
 
 
+def _constrained(ob):
+    ob.constraints.new("LIMIT_ROTATION")
+
+
 def _cycles_mis_off(ob):
     ob.data.cycles.use_multiple_importance_sampling = False
 
@@ -80,6 +84,10 @@ EDITS = {
     "moved to another collection": ("SPOT", _moved_to_own_collection,
                                     lambda ob: sorted(c.name for c in ob.users_collection)),
     "parented": ("SPOT", _parented, lambda ob: ob.parent.name),
+    # Issue #36: a renamed light was deleted by one re-bake and reused for another patch by
+    # the next; a constrained one was reused with the artist's constraint on it.
+    "renamed": ("AREA", _set("object", "name", "Window Bounce"), lambda ob: ob.name),
+    "constrained": ("SPOT", _constrained, lambda ob: [c.type for c in ob.constraints]),
 }
 
 

@@ -62,3 +62,23 @@ def test_actions_that_cannot_work_are_greyed_out_and_say_why(empty_scene):
     assert bpy.ops.indirect_spotlights.clear.poll() and bpy.ops.indirect_spotlights.show.poll()
     assert bpy.ops.indirect_spotlights.clear() == {"FINISHED"}
     assert not bpy.ops.indirect_spotlights.clear.poll()  # no "Removed 0" undo step
+
+
+def test_nothing_else_starts_while_a_bake_runs(empty_scene):
+    # Issue #36: a second Bake or a Clear could start while a modal bake ran. A modal run
+    # needs a window, so this test marks one as running the way _run_modal does.
+    from indirect_spotlights.operators import bake as bake_operators
+
+    builders.small_level(empty_scene)
+    empty_scene.indirect_spotlights.resolution = 32
+    assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
+    actions = (bpy.ops.indirect_spotlights.bake, bpy.ops.indirect_spotlights.rebake_all,
+               bpy.ops.indirect_spotlights.clear, bpy.ops.indirect_spotlights.select,
+               bpy.ops.indirect_spotlights.show, bpy.ops.indirect_spotlights.live)
+    assert all(action.poll() for action in actions)
+    bake_operators._running.add(0)
+    try:
+        assert not any(action.poll() for action in actions)
+    finally:
+        bake_operators._running.discard(0)
+    assert all(action.poll() for action in actions)

@@ -70,9 +70,13 @@ class Sun:
     def check(self) -> None:
         """Raise BakeError for a sun the bake cannot use: light travelling upward (below the
         horizon) or negative strength."""
-        if self.strength_w_m2 < 0.0:
+        strength = self.strength_w_m2
+        if not np.isfinite(strength) or not np.all(np.isfinite(self.color)):
+            raise BakeInputError(f"sun '{self.called}' has a strength or colour that is not "
+                                 f"finite ({strength:g} W/m²): give it a finite strength")
+        if strength < 0.0:
             raise BakeInputError(f"sun '{self.called}' has a negative strength "
-                            f"({self.strength_w_m2:g} W/m²)")
+                                 f"({strength:g} W/m²)")
         if self.direction[2] > 1e-6:
             elevation = np.degrees(np.arcsin(np.clip(-self.direction[2], -1.0, 1.0)))
             raise BakeInputError(f"sun '{self.called}' is below the horizon (elevation "
@@ -289,6 +293,10 @@ def _volume(view_layer, depsgraph, name: str) -> framing.Volume:
     ob = bpy.data.objects.get(name)
     if ob is None:
         raise BakeInputError(f"no object named '{name}' for the bake volume")
+    if ob.type not in {"EMPTY", "MESH"}:
+        kind = {"LIGHT": "a lamp", "CAMERA": "a camera"}.get(ob.type, f"a {ob.type.lower()}")
+        raise BakeInputError(f"the bake volume '{name}' is {kind}: name an empty or a box "
+                             "mesh hidden for render")
     if ob in renderable_objects(view_layer) and ob.type != "EMPTY":
         raise BakeInputError(f"the bake volume '{name}' renders, so it would shadow the "
                              "level: hide it for render, or use an empty")

@@ -210,6 +210,8 @@ def _settings(ob: bpy.types.Object) -> dict:
     values = _read(ob, _OBJECT_SETTINGS)
     values["scale"] = list(ob.scale)
     values["parent"] = ob.parent.name_full if ob.parent is not None else ""
+    values["name"] = ob.name  # a light the artist named is theirs (issue #36)
+    values["constraints"] = ",".join(constraint.type for constraint in ob.constraints)
     for name, value in _read(data, _LIGHT_SETTINGS + _TYPE_SETTINGS.get(data.type, ())).items():
         values[name] = value if isinstance(value, (bool, int, float, str)) else list(value)
     cycles = getattr(data, "cycles", None)
@@ -251,8 +253,9 @@ class _Members:
 def edited_settings(ob: bpy.types.Object, members: _Members | None = None) -> list[str]:
     """The settings of a generated light, other than location, rotation, colour and power,
     that differ from what the bake set (_BAKED): its type, spot size and blend, radius, area
-    shape and size, shadow, custom distance, light factors, scale, parent, visibility, or
-    being moved out of the bake's collection. Only what the bake recorded is compared."""
+    shape and size, shadow, custom distance, light factors, scale, parent, name,
+    constraints, visibility, or being moved out of the bake's collection. Only what the bake
+    recorded is compared."""
     record = ob.indirect_spotlight.get(_BAKED)
     if record is None:
         return []
