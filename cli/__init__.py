@@ -214,7 +214,18 @@ def _bake_command(args, open_file: bool) -> int:
             stdout.flush()
     if not args.quiet:
         _print_outcome(report, output, in_file)
+    _print_warnings(report)
     return EXIT_OK
+
+
+WARNING_EFFECTS = ("texel size",)
+"""Decisions that say a bake is far from usable: printed as warnings, with --quiet too."""
+
+
+def _print_warnings(report) -> None:
+    for decision in report.decisions:
+        if decision["effect"] in WARNING_EFFECTS:
+            print(f"indirect_spotlights: warning: {decision['why']}", file=sys.stderr)
 
 
 def _lights_in_file(scene) -> int:

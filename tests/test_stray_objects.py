@@ -17,9 +17,9 @@ def _framing(report):
     return [d for d in report.decisions if d["effect"] == "framing"]
 
 
-def _stray_cube(scene, location):
-    """A 1 cm cube (a forgotten helper)."""
-    bpy.ops.mesh.primitive_cube_add(size=0.01, location=location)
+def _stray_cube(scene, location, size=0.01):
+    """A 1 cm cube (a forgotten helper), or of another size (m)."""
+    bpy.ops.mesh.primitive_cube_add(size=size, location=location)
     cube = bpy.context.object
     cube.name = "Cube.003"
     return cube
@@ -54,6 +54,34 @@ def test_a_tiny_cube_far_away_leaves_the_bake_as_it_was(empty_scene, clean_bakes
     assert framing["figures"]["left_out"] == ["Cube.003"]
     assert "'Cube.003' lies far outside the level" in framing["why"]
     assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_a_30_cm_cube_100_m_away_is_a_stray_too(empty_scene, clean_bakes):
+    # Issue #36: 1% of the level's surface, it counted as the level's core and the bake kept
+    # 474 texels of 256² (10 lights), saying nothing.
+    builders.small_level(empty_scene)
+    _stray_cube(empty_scene, (100.0, 0.0, 0.15), size=0.3)
+    report = bake(bpy.context, BakeSettings(mode="thesis", resolution=256))
+    _same_bake(report, clean_bakes[256])
+    assert _framing(report)[0]["figures"]["left_out"] == ["Cube.003"]
+
+
+def test_a_frame_too_wide_for_its_texels_is_a_warning_even_when_quiet(empty_scene, tmp_path,
+                                                                       capsys):
+    # A large backdrop far off is no stray (a fifth of the surface): the frame takes it in,
+    # and the command says so loudly, naming it, with --quiet too.
+    from indirect_spotlights import cli
+
+    builders.small_level(empty_scene)
+    backdrop = builders.plane(empty_scene, "Backdrop", size=12.0, location=(400.0, 0.0, 0.0))
+    assert backdrop.name == "Backdrop"
+    path = str(tmp_path / "wide.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    capsys.readouterr()
+    assert cli.run(["bake", path, "--output", str(tmp_path / "out.blend"), "--quiet",
+                    "--resolution", "64"], open_file=True) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "'Backdrop' stretches the frame" in warnings[0], warnings
 
 
 @pytest.mark.parametrize("broken", ["vertex at 1e30", "object at inf"])

@@ -311,7 +311,8 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
     rsm = _capture(inputs, sun, settings)
     if inputs.framing.volume is not None or inputs.framing.left_out:
         rsm = rsm.without(inputs.framing.outside(rsm.positions_m, rsm.texel_size_m))
-    coarse = framing.few_texels_decision(rsm.texel_count, settings.resolution, sun.name)
+    coarse = framing.few_texels_decision(rsm.texel_count, settings.resolution, sun.name,
+                                         inputs.framing.farthest)
     baked.decisions += [coarse.as_dict()] if coarse else []
     limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
     rsm, claimed = ownership.unclaimed(rsm, inputs.previous.get(sun.name), limits,

@@ -20,15 +20,18 @@ import numpy as np
 
 from .decisions import Decision
 
-CORE_AREA_SHARE = 0.99
-"""The largest objects that together hold this share of the level's surface are its core."""
+CORE_AREA_SHARE = 0.95
+"""The largest objects that together hold this share of the level's surface are its core.
+At 0.99 a 30 cm cube 100 m from the 6 m test level (1% of its surface) was core, and the
+level kept 474 texels of a 256² view (issue #36)."""
 STRAY_STRETCH = 1.5
 """A smaller object that would stretch the core's diagonal by more than this factor is a
 stray: it lies well outside the level, and the bake leaves it out and says so."""
 MAX_COORDINATE_M = 1e7
 """Bounds beyond 10,000 km of the origin are taken as a broken import, like inf or NaN."""
-FEW_TEXELS_SHARE = 0.005
-"""A sun's view whose lit texels are fewer than this share of its resolution² is reported:
+FEW_TEXELS_SHARE = 0.02
+"""A sun's view whose lit texels are fewer than this share of its resolution² is reported,
+as a warning that --quiet does not hide (the 474 texels above were 0.7%):
 the texels are coarse for the level (a frame stretched by what the bake could not tell is a
 stray, such as a large backdrop far away)."""
 
@@ -69,6 +72,9 @@ class Framing:
     volume: Volume | None = None
     left_out_area_share: float = 0.0
     boxes_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    farthest: str = ""
+    """The framed object without which the frame would shrink the most (the one to look at,
+    or to leave out with a bake volume, where the texels come out coarse)."""
 
     def outside(self, positions_m: np.ndarray, margin_m: float) -> np.ndarray:
         """(n,) bool: positions (n, 3) m world space farther than margin_m outside what is
@@ -136,7 +142,28 @@ def frame_level(corners_m: np.ndarray, area_m2: np.ndarray, names: list[str],
     framed = _bulk(corners, area, sane)
     left_out += [(names[i], "far outside") for i in np.flatnonzero(sane & ~framed)]
     return Framing(corners[framed].reshape(-1, 3), depth, left_out, None,
-                   _share(area, ~framed), boxes)
+                   _share(area, ~framed), boxes, _farthest(corners, framed, names))
+
+
+def _farthest(corners: np.ndarray, framed: np.ndarray, names: list[str]) -> str:
+    """The name of the framed object without which the frame would shrink the most (the
+    diagonal of the other framed objects' bounds)."""
+    rows = np.flatnonzero(framed)
+    if len(rows) < 2:
+        return names[rows[0]] if len(rows) else ""
+    lo, hi = corners[rows].min(axis=1), corners[rows].max(axis=1)  # (f, 3)
+    without_lo = _extreme_without(lo, np.min)
+    without_hi = _extreme_without(hi, np.max)
+    diagonal = np.linalg.norm(without_hi - without_lo, axis=1)
+    return names[rows[int(np.argmin(diagonal))]]
+
+
+def _extreme_without(values: np.ndarray, extreme) -> np.ndarray:
+    """(f, 3): per row i, extreme (np.min or np.max) of values (f, 3) over the other rows."""
+    sign = 1.0 if extreme is np.max else -1.0
+    ordered = np.sort(sign * values, axis=0)
+    best, second = ordered[-1], ordered[-2]
+    return sign * np.where(sign * values == best, second, best)
 
 
 def _share(area: np.ndarray, mask: np.ndarray) -> float:
@@ -164,14 +191,18 @@ def _bulk(corners: np.ndarray, area: np.ndarray, sane: np.ndarray) -> np.ndarray
     return framed
 
 
-def few_texels_decision(texels: int, resolution: int, sun_name: str) -> Decision | None:
-    """A warning where a sun's view holds few lit texels for its resolution."""
+def few_texels_decision(texels: int, resolution: int, sun_name: str,
+                        farthest: str = "") -> Decision | None:
+    """A warning where a sun's view holds few lit texels for its resolution; farthest: the
+    framed object reaching farthest out (Framing.farthest), named as the likely cause."""
     share = texels / float(resolution * resolution)
     if texels == 0 or share >= FEW_TEXELS_SHARE:
         return None
+    cause = (f"'{farthest}' stretches the frame the most"
+             if farthest else "the frame may be stretched by geometry far away")
     return Decision("texel size", "coarse",
                     f"sun '{sun_name}' sees the level in only {texels:,} texels "
-                    f"({share:.2%} of {resolution}²; below {FEW_TEXELS_SHARE:.1%}): the "
-                    "frame may be stretched by geometry far away; set a bake volume",
+                    f"({share:.2%} of {resolution}²; below {FEW_TEXELS_SHARE:.0%}), too few "
+                    f"for good lights: {cause}; set a bake volume",
                     {"texels": texels, "resolution": resolution, "share": share,
-                     "sun": sun_name})
+                     "sun": sun_name, "farthest": farthest})

@@ -97,3 +97,16 @@ def test_few_texels_are_reported_and_enough_are_not():
     assert framing.few_texels_decision(100, 256, "Sun").decided == "coarse"
     assert framing.few_texels_decision(60000, 256, "Sun") is None
     assert framing.few_texels_decision(0, 256, "Sun") is None
+
+
+def test_the_object_that_stretches_the_frame_is_named():
+    # A 6 m level, and a 12 m backdrop 400 m off that holds most of the surface: no stray,
+    # so it is framed; it is the one the coarse-texel warning names (issue #36).
+    def box(lo, hi):
+        return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                         for z in (lo[2], hi[2])], dtype=np.float64)
+
+    corners = np.stack([box((0, 0, 0), (6, 6, 0)), box((0, 0, 0), (6, 0.2, 3)),
+                        box((394, -6, 0), (406, 6, 0))])
+    framing = frame_level(corners, np.array([36.0, 18.0, 144.0]), ["Floor", "Wall", "Backdrop"])
+    assert framing.left_out == [] and framing.farthest == "Backdrop"
