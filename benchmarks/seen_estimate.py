@@ -72,25 +72,32 @@ def candidate(lights, shadows: np.ndarray, light_model: str, texel_size_m: float
 
 def gathered_truth(rays: RayCaster, origin_m, positions_m, normals, flux_w, area_m2,
                    texel_size_m: float, receivers: Seen, reach_m: float,
-                   seed: int = SEED) -> np.ndarray:
+                   seed: int = SEED, sun_direction=None, gather_rays: int = GATHER_RAYS,
+                   stratified: bool = False) -> np.ndarray:
     """(m,) W/m², the sun's first bounce at each receiver, gathered. positions_m, normals
     (n, 3) the texels and receivers.positions_m in the RSM's frame (origin_m (3,) m from the
-    world's); flux_w (n,) W; area_m2 (n,) m² each texel's surface."""
+    world's); flux_w (n,) W; area_m2 (n,) m² each texel's surface. sun_direction (3,): look a
+    hit point up in the sun's view (projected_texel), else by 3D distance (_lit_texel)."""
     m = len(receivers)
     if m == 0 or len(positions_m) == 0:
         return np.zeros(m)
-    starts = np.repeat(receivers.positions_m, GATHER_RAYS, axis=0)
-    towards = np.repeat(receivers.normals, GATHER_RAYS, axis=0)
-    directions = bounce.reflected_rays(towards, seed)
+    starts = np.repeat(receivers.positions_m, gather_rays, axis=0)
+    towards = np.repeat(receivers.normals, gather_rays, axis=0)
+    directions = (stratified_rays(receivers.normals, gather_rays, seed) if stratified
+                  else bounce.reflected_rays(towards, seed))
     hit, at_m, _ = rays.cast(starts + origin_m + towards * (0.05 * texel_size_m), directions,
                              reach_m)
     exitance = np.zeros(len(starts))
     rows = np.flatnonzero(hit)
-    texel = _lit_texel(positions_m, normals, texel_size_m, at_m[rows] - origin_m,
-                       directions[rows])
+    if sun_direction is None:
+        texel = _lit_texel(positions_m, normals, texel_size_m, at_m[rows] - origin_m,
+                           directions[rows])
+    else:
+        texel = projected_texel(positions_m, normals, texel_size_m, sun_direction,
+                                at_m[rows] - origin_m, directions[rows])
     found = texel >= 0
     exitance[rows[found]] = flux_w[texel[found]] / np.maximum(area_m2[texel[found]], 1e-12)
-    return exitance.reshape(m, GATHER_RAYS).mean(axis=1)
+    return exitance.reshape(m, gather_rays).mean(axis=1)
 
 
 def _lit_texel(positions_m, normals, texel_size_m: float, points_m, directions) -> np.ndarray:
@@ -107,6 +114,65 @@ def _lit_texel(positions_m, normals, texel_size_m: float, points_m, directions) 
         facing = np.einsum("ij,ij->i", normals[texels], directions[rows]) < 0.0
         distance = np.einsum("ij,ij->i", apart, apart)
         fits = facing & (depth < 0.5 * texel_size_m) & (distance < texel_size_m ** 2)
+        rows, texels, distance = rows[fits], texels[fits], distance[fits]
+        order = np.argsort(distance, kind="stable")[::-1]  # the nearest written last
+        rows, texels, distance = rows[order], texels[order], distance[order]
+        closer = distance < nearest[rows]
+        best[rows[closer]] = texels[closer]
+        nearest[rows[closer]] = distance[closer]
+    return best
+
+
+def stratified_rays(normals: np.ndarray, count: int, seed: int) -> np.ndarray:
+    """(m * count, 3) cosine-weighted directions, count per unit normal (m, 3), one in each
+    cell of a k x k grid over the cosine-weighted disk (k = sqrt(count), rounded down; the
+    rest random), each receiver's grid turned by a random angle round its normal."""
+    m = len(normals)
+    k = int(np.sqrt(count))
+    rng = np.random.default_rng(seed)
+    cells = np.arange(k * k)
+    u1 = (np.broadcast_to(cells // k, (m, k * k)) + rng.random((m, k * k))) / k
+    u2 = (np.broadcast_to(cells % k, (m, k * k)) + rng.random((m, k * k))) / k
+    rest = count - k * k
+    u1 = np.concatenate([u1, rng.random((m, rest))], axis=1)
+    u2 = np.concatenate([u2, rng.random((m, rest))], axis=1) + rng.random((m, 1))
+    cos, phi = np.sqrt(u1.ravel()), 2.0 * np.pi * u2.ravel()
+    sin = np.sqrt(1.0 - cos * cos)
+    local = np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1)
+    return bounce._around(local, np.repeat(np.asarray(normals, dtype=np.float64), count,
+                                           axis=0))
+
+
+def _sun_plane(points_m: np.ndarray, sun_direction) -> np.ndarray:
+    """(p, 3) the points' coordinates across the sun's view (the third one 0): texels sit a
+    texel apart there however steep their surface."""
+    d = np.asarray(sun_direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(d, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(d, u)
+    return np.stack([points_m @ u, points_m @ v, np.zeros(len(points_m))], axis=1)
+
+
+def projected_texel(positions_m, normals, texel_size_m: float, sun_direction, points_m,
+                    directions) -> np.ndarray:
+    """(p,) the sunlit texel whose footprint in the sun's view holds each hit point (p, 3),
+    on the same plane (within half a texel) and facing the ray; -1 where none is."""
+    flat_texels = _sun_plane(positions_m, sun_direction)
+    index = CellIndex(flat_texels, texel_size_m)
+    flat = _sun_plane(points_m, sun_direction)
+    best = np.full(len(points_m), -1, dtype=np.int64)
+    nearest = np.full(len(points_m), np.inf)
+    for offset in NEIGHBOURS[NEIGHBOURS[:, 2] == 0]:
+        rows, at = index.pairs_near(flat, offset)
+        texels = index.order[at]
+        apart = points_m[rows] - positions_m[texels]
+        depth = np.abs(np.einsum("ij,ij->i", apart, normals[texels]))
+        facing = np.einsum("ij,ij->i", normals[texels], directions[rows]) < 0.0
+        across = flat[rows] - flat_texels[texels]
+        distance = np.einsum("ij,ij->i", across, across)
+        fits = facing & (depth < 0.5 * texel_size_m) & (distance < (0.75 * texel_size_m) ** 2)
         rows, texels, distance = rows[fits], texels[fits], distance[fits]
         order = np.argsort(distance, kind="stable")[::-1]  # the nearest written last
         rows, texels, distance = rows[order], texels[order], distance[order]

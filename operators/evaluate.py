@@ -59,9 +59,9 @@ class INDIRECT_SPOTLIGHTS_OT_evaluate(_BakeOperator, bpy.types.Operator):
 
     def _finish(self, context, evaluation):
         context.scene.indirect_spotlights.store_evaluation(evaluation)
-        self.report({"INFO"}, f"Error {evaluation.error:.1%} (ground-truth noise "
-                              f"{evaluation.truth.noise.block_relative_l1:.1%}) for "
-                              f"{evaluation.baked.report.lights} lights")
+        self.report({"INFO"}, f"{evaluation.baked.report.lights} lights are off from Cycles' "
+                              f"own bounce by {evaluation.error:.1%} (its noise "
+                              f"{evaluation.truth.noise.block_relative_l1:.1%})")
         return {"FINISHED"}
 
     def modal(self, context, event):

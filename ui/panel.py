@@ -330,12 +330,12 @@ def evaluation_lines(settings) -> list[str]:
                                                                   "clustered")
         lines.append(f"Evaluated: {settings.eval_lights:,} lights, {mode}, res "
                      f"{settings.eval_resolution}")
-        lines.append(f"error {settings.eval_error:.1%}, ground-truth noise "
-                     f"{settings.eval_noise:.1%}")
-        eevee = (f", EEVEE error {settings.eval_eevee_error:.1%}"
+        lines.append(f"Off from Cycles' own bounce by {settings.eval_error:.1%} (its noise "
+                     f"{settings.eval_noise:.1%})")
+        eevee = (f"; in EEVEE off by {settings.eval_eevee_error:.1%}"
                  if settings.eval_eevee_error >= 0.0 else "")
-        lines.append(f"light {settings.eval_energy_ratio:.2f} of the truth's{eevee}")
-        lines.append(f"too bright {settings.eval_hot_blocks:.1%}, too dark "
+        lines.append(f"{settings.eval_energy_ratio:.0%} of Cycles' bounce light{eevee}")
+        lines.append(f"Too bright {settings.eval_hot_blocks:.1%}, too dark "
                      f"{settings.eval_dark_blocks:.1%} of the lit picture")
     if settings.last_texels and settings.last_resolution:
         step = next_resolution_step(settings.last_resolution, settings.last_texels,

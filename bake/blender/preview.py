@@ -6,9 +6,12 @@ What it changes (PREVIEW), each only where the running Blender has the setting:
   * Cycles' diffuse bounces to 0: the baked lights carry the sun's diffuse bounce;
   * EEVEE's ray tracing off: its screen-space bounce light (EEVEE then lights diffuse
     surfaces from its light probes only; volume probes baked by hand still add theirs);
-  * EEVEE's shadow pool to at least 1,024 MB: with a new file's 512 MB the shadows of a few
-    hundred bounce lights do not fit, and EEVEE's shadows took away 3.7% of their light
-    where Cycles' took 6.5%; with 1,024 MB, 6.3% (benchmarks/eevee_shadows.py, docs/levels.md).
+  * EEVEE's shadow pool to at least 1,024 MB, the largest Blender 4.2 offers: with a new
+    file's 512 MB the shadows of a few hundred bounce lights do not fit. On the outdoor
+    level (677 shadowed lights) EEVEE's shadows took away 3.7% of the light at 64 px where
+    Cycles' took 6.5%, 6.3% with 1,024 MB; at 192 px 1.4% and 2.8% against 6.6%: a larger
+    image needs more pages than even this pool holds (benchmarks/eevee_shadows.py,
+    docs/levels.md).
 The user's values are kept in the scene (SceneSettings.preview_saved, JSON), so a file saved
 with the preview on gets them back when it is switched off after reopening. A setting the
 user changed while the preview was on keeps the user's new value.
