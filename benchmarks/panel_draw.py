@@ -63,6 +63,28 @@ def _draw_ms(draws: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+def _light_panel_ms(scene, draws: int) -> float:
+    """Median ms to draw a generated light's own Light properties panel, for a light with a
+    partner (a return light's pair: the panel says whether the partner keeps it)."""
+    from test_panel import draw
+    from indirect_spotlights.ui.panel import DATA_PT_indirect_spotlight
+
+    lights = emit.generated_lights(scene)
+    if len(lights) < 2:
+        return float("nan")
+    first, second = lights[0], lights[1]
+    first.indirect_spotlight.partner_id = second.indirect_spotlight.bake_id
+    second.indirect_spotlight.partner_id = first.indirect_spotlight.bake_id
+    count_lights(scene)
+    times = []
+    with bpy.context.temp_override(object=first):
+        for _ in range(draws):
+            tick = time.perf_counter()
+            draw(DATA_PT_indirect_spotlight)
+            times.append(time.perf_counter() - tick)
+    return 1e3 * statistics.median(times)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lights", default="0,1000,10000")
@@ -82,13 +104,23 @@ def main() -> None:
         count_s = _with_lights(scene, sun, count)
         assert scene.indirect_spotlights.light_count == count
         _draw_ms(10)  # warm up
-        rows.append((count, _draw_ms(args.draws), count_s))
+        rows.append((count, _draw_ms(args.draws), count_s, _light_panel_ms(scene, args.draws)))
+    # The same lights with no sun in the file (every button that bakes then asks whether
+    # there is one).
+    scene.indirect_spotlights.sun = None
+    bpy.data.objects.remove(sun)
+    bpy.context.view_layer.update()
+    _draw_ms(10)
+    no_sun_ms = _draw_ms(args.draws)
     base = rows[0][1]
     print(f"bpy {bpy.app.version_string}, {args.draws} draws each, median")
-    print("| generated lights | ms per draw | ratio to the first | counting them, s |")
-    print("|---|---|---|---|")
-    for count, ms, count_s in rows:
-        print(f"| {count:,} | {ms:.3f} | {ms / base:.2f} | {count_s:.3f} |")
+    print("| generated lights | ms per draw | ratio to the first | counting them, s | "
+          "a light's own panel, ms |")
+    print("|---|---|---|---|---|")
+    for count, ms, count_s, light_ms in rows:
+        print(f"| {count:,} | {ms:.3f} | {ms / base:.2f} | {count_s:.3f} | {light_ms:.3f} |")
+    print(f"| {rows[-1][0]:,}, no sun in the file | {no_sun_ms:.3f} | {no_sun_ms / base:.2f} "
+          "| | |")
     sys.stdout.flush()
     os._exit(0)  # the bpy module's teardown after registering can hang (tests/conftest.py)
 

@@ -378,6 +378,7 @@ class _Counted:
         self.kept: set[int] = set()
         self.uncut: set[int] = set()
         self.members = emit._Members()  # valid while no light changes collection
+        self.names: dict[int, str] = {}  # bake_id -> object name, as last counted
 
 
 _counted: dict[str, _Counted] = {}
@@ -403,6 +404,7 @@ def count_lights(scene: bpy.types.Scene) -> None:
     lights = emit.generated_lights(scene)
     for ob in lights:
         _note(counted, ob)
+        counted.names[ob.indirect_spotlight.bake_id] = ob.name
     _counted[scene.name] = counted
     _pending.pop(scene.name, None)
     _put(settings, "light_count", len(lights))
@@ -426,6 +428,24 @@ def _note(counted: _Counted, ob: bpy.types.Object) -> None:
 def _write_counts(settings, counted: _Counted) -> None:
     _put(settings, "kept_count", len(counted.kept))
     _put(settings, "uncut_count", len(counted.uncut))
+
+
+def generated_light_of(scene: bpy.types.Scene, bake_id: int):
+    """The scene's generated light of this bake ID, or None: by the name it had when the
+    lights were last counted (a draw must not read every light: 27-50 ms at 10,000), else
+    by reading them all."""
+    counted = _counted.get(scene.name)
+    name = counted.names.get(bake_id) if counted is not None else None
+    ob = scene.objects.get(name) if name is not None else None
+    if ob is not None and ob.indirect_spotlight.generated \
+            and ob.indirect_spotlight.bake_id == bake_id:
+        return ob
+    settings = scene.indirect_spotlights
+    if counted is not None and settings.counted_members == _members_now(settings) \
+            and name is None:
+        return None  # counted since the last light came or went, and not among them
+    return next((light for light in emit.generated_lights(scene)
+                 if light.indirect_spotlight.bake_id == bake_id), None)
 
 
 def has_generated_lights(scene: bpy.types.Scene) -> bool:

@@ -21,6 +21,7 @@ from bpy.props import StringProperty
 from ..bake.blender.emit import is_edited, kept_by_partner
 from ..bake.core.estimate import range_text
 from ..bake.evaluation.cost import next_resolution_step
+from ..properties import generated_light_of
 
 EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)
 LABEL_CHARS = 60  # the longest line the panel draws: about what a sidebar shows
@@ -371,7 +372,8 @@ class DATA_PT_indirect_spotlight(_LightDataPanel, bpy.types.Panel):
         layout.prop(tag, "keep")
         if is_edited(ob):
             layout.label(text="Edited by hand: re-bakes keep it", icon="GREASEPENCIL")
-        elif not tag.keep and kept_by_partner(ob, context.scene):
+        elif not tag.keep and kept_by_partner(
+                ob, context.scene, lambda bake_id: generated_light_of(context.scene, bake_id)):
             layout.label(text="Its partner was kept, edited or deleted: re-bakes keep it",
                          icon="LINKED")
         column = layout.column()

@@ -266,7 +266,10 @@ def edited_settings(ob: bpy.types.Object, members: _Members | None = None) -> li
     current = _settings(ob)
     changed = [] if baked.items() <= current.items() else [
         name for name, value in baked.items() if _differs(value, current.get(name))]
-    if collection is not None and not (members or _Members())(ob, collection):
+    if collection is not None and not (members(ob, collection) if members is not None
+                                       else collection in ob.users_collection):
+        # One light alone (a panel's draw): its own collections, not the bake collection's
+        # thousands of members.
         changed.append("collection")
     return changed
 
@@ -316,10 +319,16 @@ def _kept_by_partner(ob: bpy.types.Object, alive: dict,
     return other is None or is_protected(other, members)
 
 
-def kept_by_partner(ob: bpy.types.Object, scene: bpy.types.Scene) -> bool:
-    """Whether re-bakes keep this generated light for its partner's sake (_kept_by_partner)."""
-    if not ob.indirect_spotlight.partner_id:
+def kept_by_partner(ob: bpy.types.Object, scene: bpy.types.Scene, find=None) -> bool:
+    """Whether re-bakes keep this generated light for its partner's sake (_kept_by_partner).
+    find(bake_id) -> the scene's generated light of that ID or None, where the caller has a
+    quicker way than reading every light (the panel: properties.generated_light_of)."""
+    partner = ob.indirect_spotlight.partner_id
+    if not partner:
         return False
+    if find is not None:
+        other = find(partner)
+        return other is None or is_protected(other)
     return _kept_by_partner(ob, {light.indirect_spotlight.bake_id: light
                                  for light in generated_lights(scene)})
 
