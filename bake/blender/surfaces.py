@@ -19,6 +19,9 @@ levels): docs/performance.md, "Ray casts".
 
 from __future__ import annotations
 
+import contextlib
+import gc
+
 import bpy
 import numpy as np
 from mathutils import Vector
@@ -160,15 +163,33 @@ class RenderedSurfaces:
                            else (self._tree, self.origin_m))
         if caster is None:
             return hit, locations, normals
-        cast = caster.ray_cast
-        for row, (start, direction, reach) in enumerate(zip(
-                (starts_m - shift_m).tolist(), directions.tolist(), reach_m.tolist())):
-            if reach > 0.0:
-                location, normal, _, _ = cast(start, direction, reach)
-                if location is not None:
-                    hit[row], locations[row], normals[row] = True, location, normal
+        live = np.flatnonzero(reach_m > 0.0)
+        with _collector_paused():
+            found = list(map(caster.ray_cast, (starts_m[live] - shift_m).tolist(),
+                             directions[live].tolist(), reach_m[live].tolist()))
+            got = np.fromiter((result[0] is not None for result in found), dtype=bool,
+                              count=len(found))
+            flat = np.array([(*location, *normal) for location, normal, _, _ in found
+                             if location is not None], dtype=np.float64).reshape(-1, 6)
+        rows = live[got]
+        hit[rows], locations[rows], normals[rows] = True, flat[:, :3], flat[:, 3:]
         locations[hit] += shift_m
         return hit, locations, normals
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off for a batch of casts. Each cast makes a tuple
+    and two Vectors, and the collections those allocations set off scan all of Blender's
+    Python objects: a third of a batch's time (benchmarks/ray_cast_rate.py). The batch makes
+    no cycles; the collector is back on, if it was on, when the batch ends or fails."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 class _ViewportRays:
