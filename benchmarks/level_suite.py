@@ -44,7 +44,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
 from indirect_spotlights.bake.core import estimate, landing  # noqa: E402
-from indirect_spotlights.bake.core import seen  # noqa: E402
 from indirect_spotlights.bake.core import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
@@ -54,7 +53,6 @@ import accuracy_sweep  # noqa: E402
 import enclosed_levels  # noqa: E402
 import occluded_levels  # noqa: E402
 import pillared_levels  # noqa: E402
-import seen_estimate  # noqa: E402
 
 ROOT = accuracy_sweep.ROOT
 SCENES = ("cornell", "interior", "outdoor", "samurai", "nave", "storeys", "hall", "cloister",
@@ -123,8 +121,7 @@ def measured_sight(found: list):
                       "landed_seen_share": visibility.landed_seen_share(
                           landed.visible, lights.labels, lights.positions_m,
                           lights.directions, local_m, rsm.normals, landed.sources,
-                          rsm.texel_size_m),
-                      "seen_estimate": seen_error(rsm, settings, level, solved)})
+                          rsm.texel_size_m)})
         return solved
 
     pipeline.solve_steps = solve_steps
@@ -132,23 +129,6 @@ def measured_sight(found: list):
         yield
     finally:
         pipeline.solve_steps = original
-
-
-def seen_error(rsm, settings, level, solved) -> float | None:
-    """The error seen_estimate.py estimates for a solve where the camera looks, or None."""
-    if level.seen is None or not len(level.seen):
-        return None
-    receivers = seen.shifted(level.seen, rsm.origin_m)
-    local_m = rsm.positions_m - rsm.origin_m
-    truth = seen_estimate.gathered_truth(
-        level.rays, rsm.origin_m, local_m, rsm.normals, rsm.flux_w.sum(axis=1),
-        rsm.surface_area_m2, rsm.texel_size_m, receivers, level.reach_m)
-    lights = seen_estimate.candidate(solved.lights, solved.shadows, settings.light_model,
-                                     rsm.texel_size_m,
-                                     solved.area.clearance_m if solved.area else None)
-    baked = seen_estimate.candidate_irradiance(
-        lights, receivers, landing.visibility_test(level.rays, rsm.origin_m), rsm.texel_size_m)
-    return seen_estimate.block_error(baked, truth, receivers)
 
 
 def run_scene(name: str, args, rows: list[dict]) -> None:
@@ -217,7 +197,7 @@ def row_of(name: str, method: str, result: ev.BakeEvaluation, truth: ev.Truth,
             "light_noise": (result.cycles.noise.block_relative_l1
                             if result.cycles.noise is not None else None),
             "estimated_error": report.estimated_error,
-            "seen_estimate": sighted.get("seen_estimate"),
+            "camera_error": report.camera_error, "camera_range": report.camera_range,
             "bake_s": report.seconds["total"], "render_s": result.cycles.seconds, **sighted}
 
 
@@ -227,8 +207,8 @@ def print_row(row: dict) -> None:
           f"{row['error']:.1%}, energy {row['energy']:.3f}, blind {row['blind_area_share']:.1%}"
           f", median seen {row['median_visible_share']:.2f}, landed seen "
           f"{row['landed_seen_share']:.1%}, bake {row['bake_s']:.1f} s, estimated "
-          f"{row['estimated_error']:.1%}, seen estimate "
-          + (f"{row['seen_estimate']:.1%}, " if row.get("seen_estimate") is not None else "-, ")
+          f"{row['estimated_error']:.1%}, from the camera "
+          + (f"{row['camera_error']:.1%}, " if row.get("camera_error") is not None else "-, ")
           + (f"light noise {row['light_noise']:.1%}, " if row.get("light_noise") else "")
           + f"render {row['render_s']:.1f} s", flush=True)
 

@@ -73,11 +73,13 @@ def candidate(lights, shadows: np.ndarray, light_model: str, texel_size_m: float
 def gathered_truth(rays: RayCaster, origin_m, positions_m, normals, flux_w, area_m2,
                    texel_size_m: float, receivers: Seen, reach_m: float,
                    seed: int = SEED, sun_direction=None, gather_rays: int = GATHER_RAYS,
-                   stratified: bool = False) -> np.ndarray:
+                   stratified: bool = False, pixels=None) -> np.ndarray:
     """(m,) W/m², the sun's first bounce at each receiver, gathered. positions_m, normals
     (n, 3) the texels and receivers.positions_m in the RSM's frame (origin_m (3,) m from the
     world's); flux_w (n,) W; area_m2 (n,) m² each texel's surface. sun_direction (3,): look a
-    hit point up in the sun's view (projected_texel), else by 3D distance (_lit_texel)."""
+    hit point up in the sun's view (projected_texel), else by 3D distance (_lit_texel);
+    pixels (pixel_index (n,), image_shape (h, w)) with it: by the sun view's pixel
+    (grid_texel)."""
     m = len(receivers)
     if m == 0 or len(positions_m) == 0:
         return np.zeros(m)
@@ -89,7 +91,10 @@ def gathered_truth(rays: RayCaster, origin_m, positions_m, normals, flux_w, area
                              reach_m)
     exitance = np.zeros(len(starts))
     rows = np.flatnonzero(hit)
-    if sun_direction is None:
+    if pixels is not None:
+        texel = grid_texel(positions_m, normals, texel_size_m, sun_direction, pixels[0],
+                           pixels[1], at_m[rows] - origin_m, directions[rows])
+    elif sun_direction is None:
         texel = _lit_texel(positions_m, normals, texel_size_m, at_m[rows] - origin_m,
                            directions[rows])
     else:
@@ -123,6 +128,37 @@ def _lit_texel(positions_m, normals, texel_size_m: float, points_m, directions) 
     return best
 
 
+def grid_texel(positions_m, normals, texel_size_m: float, sun_direction, pixel_index,
+               image_shape, points_m, directions) -> np.ndarray:
+    """(p,) the sunlit texel whose pixel of the sun's view holds each hit point (p, 3), on
+    the same plane (within half a texel) and facing the ray; -1 where none is.
+
+    The pixel is found exactly: the texels' (column, row) in the rendered image (pixel_index
+    (n,) row-major in image_shape (h, w)) are an affine map of their positions across the
+    sun's view (an orthographic camera), fitted here, and a hit point's own (column, row)
+    rounds to the pixel whose square footprint holds it. A look-up by distance to a texel's
+    centre took in a band round every sunlit patch (a closed nave's truth 18% too bright)."""
+    flat = _sun_plane(positions_m, sun_direction)[:, :2]
+    height, width = image_shape
+    grid = np.stack([pixel_index % width, pixel_index // width], axis=1).astype(np.float64)
+    design = np.column_stack([np.ones(len(grid)), grid])
+    fit, *_ = np.linalg.lstsq(design, flat, rcond=None)  # (3, 2): origin, d/dcolumn, d/drow
+    at = np.linalg.solve(fit[1:].T, (_sun_plane(points_m, sun_direction)[:, :2]
+                                     - fit[0]).T).T
+    column, row = np.rint(at[:, 0]).astype(np.int64), np.rint(at[:, 1]).astype(np.int64)
+    inside = (column >= 0) & (column < width) & (row >= 0) & (row < height)
+    lookup = np.full(height * width, -1, dtype=np.int64)
+    lookup[pixel_index] = np.arange(len(pixel_index))
+    texel = np.full(len(points_m), -1, dtype=np.int64)
+    texel[inside] = lookup[row[inside] * width + column[inside]]
+    found = np.flatnonzero(texel >= 0)
+    apart = points_m[found] - positions_m[texel[found]]
+    depth = np.abs(np.einsum("ij,ij->i", apart, normals[texel[found]]))
+    facing = np.einsum("ij,ij->i", normals[texel[found]], directions[found]) < 0.0
+    texel[found[~(facing & (depth < 0.5 * texel_size_m))]] = -1
+    return texel
+
+
 def stratified_rays(normals: np.ndarray, count: int, seed: int) -> np.ndarray:
     """(m * count, 3) cosine-weighted directions, count per unit normal (m, 3), one in each
     cell of a k x k grid over the cosine-weighted disk (k = sqrt(count), rounded down; the
@@ -139,7 +175,7 @@ def stratified_rays(normals: np.ndarray, count: int, seed: int) -> np.ndarray:
     cos, phi = np.sqrt(u1.ravel()), 2.0 * np.pi * u2.ravel()
     sin = np.sqrt(1.0 - cos * cos)
     local = np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1)
-    return bounce._around(local, np.repeat(np.asarray(normals, dtype=np.float64), count,
+    return bounce.around(local, np.repeat(np.asarray(normals, dtype=np.float64), count,
                                            axis=0))
 
 

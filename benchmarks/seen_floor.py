@@ -24,6 +24,26 @@ SPLIT = int(os.environ.get("SEEN_SPLIT", "4"))
 rectangle (the truth as sun-256), instead of one point softened by its size."""
 
 
+def _exact_irradiance(lights, receivers, visible, texel_size_m: float):
+    """(m,) W/m²: as seen_estimate.candidate_irradiance, but every shadowed light's
+    visibility tested at every receiver it would light (no sampling)."""
+    import numpy as np
+    import seen_estimate
+    from indirect_spotlights.bake.core import estimate
+
+    unshadowed = estimate.irradiance(
+        lights.emitted_m, lights.directions, lights.flux_w,
+        lights.radius2_m2 + (seen_estimate.NEAR_TEXELS ** 2 - 1.0) * texel_size_m ** 2,
+        lights.lambertian, receivers.positions_m, receivers.normals, texel_size_m)
+    total = unshadowed[~lights.shadows].sum(axis=0)
+    shadowed = np.flatnonzero(lights.shadows)
+    rows, columns = np.nonzero(unshadowed[shadowed] > 0.0)
+    ends = receivers.positions_m[columns] + receivers.normals[columns] * (0.05 * texel_size_m)
+    seen = np.asarray(visible(lights.emitted_m[shadowed[rows]], ends), dtype=bool)
+    weights = unshadowed[shadowed[rows], columns] * seen
+    return total + np.bincount(columns, weights=weights, minlength=len(receivers))
+
+
 def _split_rectangles(lights, area):
     """The candidate with each area light cut into SPLIT x SPLIT points on its rectangle."""
     import numpy as np
@@ -53,14 +73,17 @@ def _recorded(root: str) -> dict:
     return {(row["scene"], row["method"]): row["error"] for row in rows}
 
 
-COLUMNS = ("point 3d-64", "point 256", "rect 64", "rect 256", "rect 1024", "sharp 1024",
-           "strat 256", "noise 256", "strat noise 256")
+COLUMNS = ("points, 3D look-up, 64", "rect, view look-up, 256", "rect, 256",
+           "rect, 1,024", "rect, all visibility, 1,024", "rect, stratified 256",
+           "noise 256", "stratified noise 256")
+"""The lights (softened points or rectangles; visibility sampled, or tested for every
+shadowed light) against the truth gathered with that many rays, hit points looked up by 3D
+distance, by distance in the sun's view, or (unnamed) by the sun view's pixel; noise: the
+truth against itself with another seed."""
 
 
 def _estimates(captured: list) -> dict:
-    """Per column, the flux-weighted estimate over the captured solves: the lights as
-    softened points or cut into rectangles, against the truth gathered each way; noise: the
-    truth against itself with another seed."""
+    """Per column, the flux-weighted estimate over the captured solves."""
     import seen_estimate
     from indirect_spotlights.bake.core import landing, seen
 
@@ -75,32 +98,30 @@ def _estimates(captured: list) -> dict:
                                          rsm.texel_size_m,
                                          solved.area.clearance_m if solved.area else None)
         visible = landing.visibility_test(level.rays, rsm.origin_m)
+        split = _split_rectangles(lights, solved.area)
         point = seen_estimate.candidate_irradiance(lights, receivers, visible,
                                                    rsm.texel_size_m)
-        rect = seen_estimate.candidate_irradiance(_split_rectangles(lights, solved.area),
-                                                  receivers, visible, rsm.texel_size_m)
-        near, seen_estimate.NEAR_TEXELS = seen_estimate.NEAR_TEXELS, 1.0
-        sharp = seen_estimate.candidate_irradiance(_split_rectangles(lights, solved.area),
-                                                   receivers, visible, rsm.texel_size_m)
-        seen_estimate.NEAR_TEXELS = near
+        rect = seen_estimate.candidate_irradiance(split, receivers, visible, rsm.texel_size_m)
+        exact = _exact_irradiance(split, receivers, visible, rsm.texel_size_m)
 
-        def truth(rays, in_sun_view=True, seed=seen_estimate.SEED, stratified=False):
+        def truth(rays, lookup="grid", seed=seen_estimate.SEED, stratified=False):
             return seen_estimate.gathered_truth(
                 level.rays, rsm.origin_m, local_m, rsm.normals, rsm.flux_w.sum(axis=1),
                 rsm.surface_area_m2, rsm.texel_size_m, receivers, level.reach_m, seed=seed,
-                sun_direction=rsm.sun_direction if in_sun_view else None, gather_rays=rays,
-                stratified=stratified)
+                sun_direction=None if lookup == "3d" else rsm.sun_direction,
+                gather_rays=rays, stratified=stratified,
+                pixels=(rsm.pixel_index, rsm.image_shape) if lookup == "grid" else None)
 
-        gathered = {rays: truth(rays) for rays in (64, 256, 1024)}
-        found = {"point 3d-64": (point, truth(64, in_sun_view=False)),
-                 "point 256": (point, gathered[256]), "rect 64": (rect, gathered[64]),
-                 "rect 256": (rect, gathered[256]), "rect 1024": (rect, gathered[1024]),
-                 "sharp 1024": (sharp, gathered[1024]),
-                 "noise 256": (truth(256, seed=seen_estimate.SEED + 7), gathered[256])}
+        grid256, grid1024 = truth(256), truth(1024)
         strat = truth(256, stratified=True)
-        found["strat 256"] = (sharp, strat)
-        found["strat noise 256"] = (truth(256, seed=seen_estimate.SEED + 7, stratified=True),
-                                    strat)
+        found = {"points, 3D look-up, 64": (point, truth(64, "3d")),
+                 "rect, view look-up, 256": (rect, truth(256, "view")),
+                 "rect, 256": (rect, grid256), "rect, 1,024": (rect, grid1024),
+                 "rect, all visibility, 1,024": (exact, grid1024),
+                 "rect, stratified 256": (rect, strat),
+                 "noise 256": (truth(256, seed=seen_estimate.SEED + 7), grid256),
+                 "stratified noise 256": (truth(256, seed=seen_estimate.SEED + 7,
+                                                stratified=True), strat)}
         flux = float(rsm.flux_w.sum())
         weight += flux
         for name, (baked, reference) in found.items():

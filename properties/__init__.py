@@ -207,6 +207,17 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         name="Estimated Error Range", size=2, default=(0.0, 0.0), options=_HIDDEN,
         description="The error the last bake shows: the range renders measured against "
                     "its estimate")
+    last_camera_error: FloatProperty(
+        name="Error From the Camera", default=-1.0, options=_HIDDEN,
+        description="The last bake's error where the scene's camera looks, with shadows; "
+                    "-1 where it had no camera view")
+    last_camera_range: FloatVectorProperty(
+        name="Error From the Camera Range", size=2, default=(0.0, 0.0), options=_HIDDEN,
+        description="The range shown for the error from the camera; low 0 where the figure "
+                    "only says the error is under high")
+    last_camera: StringProperty(
+        name="Judged From", default="", options=_HIDDEN,
+        description="The camera whose view the last bake's error was judged from")
     last_decisions: StringProperty(
         name="Decisions", default="", options=_HIDDEN,
         description="What the last bake decided to simulate and why, one line each")
@@ -286,6 +297,10 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_mode = report.settings["mode"]
         self.last_estimated_error = report.estimated_error
         self.last_estimated_range = report.estimated_range
+        has_camera = report.camera_error is not None
+        self.last_camera_error = report.camera_error if has_camera else -1.0
+        self.last_camera_range = report.camera_range if has_camera else (0.0, 0.0)
+        self.last_camera = report.camera if has_camera else ""
         self.last_decisions = "\n".join(report.decision_lines())
         self.last_max_bounces = report.settings.get("max_bounces", 1)
         self.last_kept = report.kept_lights
@@ -294,7 +309,8 @@ class IndirectSpotlightsSettings(bpy.types.PropertyGroup):
         self.last_suns = json.dumps([
             {"sun": sun.get("sun", ""), "lights": sun.get("lights", 0),
              "estimated_error": sun.get("estimated_error"),
-             "estimated_range": sun.get("estimated_range"), "skipped": sun.get("skipped", "")}
+             "estimated_range": sun.get("estimated_range"),
+             "camera_range": sun.get("camera_range"), "skipped": sun.get("skipped", "")}
             for sun in report.suns])
         count_lights(self.id_data)
 

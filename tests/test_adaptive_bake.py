@@ -39,8 +39,9 @@ def test_adaptive_bake_keeps_two_percent_budget_exact_flux_and_repeats(cornell):
     assert 0.0 < report.estimated_error < 0.4
     low, high = report.estimated_range
     assert low < report.estimated_error < high
-    assert (f"estimated error {100 * low:.0f}–{100 * high:.0f}% (against one light per "
-            f"texel {100 * report.estimated_error:.1f}%)") in report.summary()
+    # The box has a camera: the summary gives the error from its view instead.
+    assert report.camera == cornell.camera.name and 0.0 <= report.camera_error < 1.0
+    assert f"error from camera '{report.camera}' " in report.summary()
     (decision,) = [d for d in report.decisions if d["effect"] == "light budget"]
     assert decision["figures"]["light_budget"] == budget
     first = [tuple(ob.location) for ob in _lights(cornell)]
@@ -144,9 +145,12 @@ def test_command_line_adaptive_area_bake_reports_its_estimate(cornell, tmp_path,
                             "--mode", "adaptive", "--light-model", "area",
                             "--error-target", "0.15"])
     assert code == 0
-    assert "% (against one light per texel" in capsys.readouterr().err
+    assert "; error from camera 'Camera' " in capsys.readouterr().err
     with open(report, encoding="utf-8") as stream:
         data = json.load(stream)
+    assert data["camera"] == "Camera" and 0.0 <= data["camera_error"] < 1.0
+    low, high = data["camera_range"]
+    assert low <= data["camera_error"] <= high and data["suns"][0]["camera_range"] == [low, high]
     assert data["settings"]["light_model"] == "AREA" and data["settings"]["mode"] == "adaptive"
     assert 0.0 < data["estimated_error"] and "estimated_error" in data["suns"][0]
     assert data["estimated_range"][0] < data["estimated_error"] < data["estimated_range"][1]

@@ -154,7 +154,7 @@ def test_the_panels_evaluate_button_stores_the_figures(baked_cornell):
     assert 0.2 < settings.eval_energy_ratio < 2.0 and settings.eval_eevee_error > 0.0
     assert sorted(ob.name for ob in emit.generated_lights(baked_cornell)) == lights_before
     lines = evaluation_lines(settings)
-    assert any(line.startswith("error ") for line in lines)
+    assert any(line.startswith("Off from Cycles' own bounce by ") for line in lines)
     # The last bake (the fixture's, at 64) gives the estimate of the next step.
     assert lines[-1].startswith("Next step, res 128: ~") and "(estimate)" in lines[-1]
 

@@ -6,6 +6,7 @@ RecordingLayout and draw_sidebar are also what benchmarks/panel_draw.py times.
 
 from __future__ import annotations
 
+import json
 import re
 import types
 
@@ -139,6 +140,35 @@ def test_the_top_shows_what_the_lights_are_for_the_sun_a_preset_and_the_bake_but
     assert topic == "result"
     text = panel.explanation(settings, topic)
     assert "estimated error" in text and "without rendering" in text and "\n" not in text
+
+
+def test_with_a_camera_the_line_says_the_error_from_its_view_and_the_tooltip_its_range(
+        empty_scene):
+    builders.camera(empty_scene, location=(0.0, -6.0, 4.0))
+    empty_scene.camera.rotation_euler = (0.9, 0.0, 0.0)  # looking down at the level
+    settings = _baked_level(empty_scene)
+    ((line, topic),) = draw(panel.VIEW3D_PT_indirect_spotlights).explained()
+    assert settings.last_camera_error >= 0.0 and settings.last_camera == empty_scene.camera.name
+    assert re.fullmatch(r"[\d,]+ lights in \d+\.\d s, (about|under) \d+% error from the camera",
+                        line)
+    text = panel.explanation(settings, topic)
+    assert f"camera '{empty_scene.camera.name}'" in text and "shadows included" in text
+    assert re.search(r"The error is (\d+–\d+%|under \d+%)", text)
+    suns = [text for text in draw(panel.VIEW3D_PT_indirect_spotlights_results).texts()
+            if "from the camera" in text]
+    assert len(suns) == len(json.loads(settings.last_suns))  # each sun's row says it too
+    for said in (line, text, suns[0]):
+        assert not any(word in said.lower() for word in METHOD_WORDS), said
+
+
+@pytest.mark.parametrize("shown, expected", [([0.09, 0.18], "about 13% error from the camera"),
+                                             ([0.0, 0.09], "under 9% error from the camera")])
+def test_a_figure_that_is_mostly_noise_only_says_under(empty_scene, shown, expected):
+    settings = empty_scene.indirect_spotlights
+    settings.store_report(_report(camera_error=0.13, camera_range=shown, camera="Cam"))
+    ((line, topic),) = draw(panel.VIEW3D_PT_indirect_spotlights).explained()
+    assert line.endswith(expected)
+    assert ("noise" in panel.explanation(settings, topic)) == (shown[0] == 0.0)
 
 
 @pytest.mark.parametrize("changes", [{"mode": "texel"}, {"max_bounces": 2}])

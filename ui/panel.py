@@ -37,6 +37,11 @@ _PLAIN_WORDS = (
     ("normalised", "normalized"), ("metres", "meters"),
 )
 
+CAMERA_TEXT = (
+    "The bake lights the view with its lights as they render, shadows included, and "
+    "compares that with the sun's bounce gathered there by rays. On 29 of 30 bakes of ten "
+    "levels measured, the error rendered against Cycles lay in the range shown. Evaluate "
+    "renders it. Shown for Clustered and Adaptive bakes of one bounce")
 ESTIMATE_TEXT = (
     "The estimate is how far the lights' light on the level is from one light per texel of "
     "the sun's view, worked out without rendering or shadows; the range shown is where the "
@@ -69,14 +74,30 @@ def estimate_is_shown(settings) -> bool:
             and settings.last_texels > 0)
 
 
+def camera_text(error: float, shown) -> str:
+    """'about 12% error from the camera', or 'under 9% error from the camera' where the
+    figure is mostly the truth's noise (shown[0] == 0: seen_error.shown_range)."""
+    if shown[0] <= 0.0:
+        return f"under {100.0 * shown[1]:.0f}% error from the camera"
+    return f"about {100.0 * error:.0f}% error from the camera"
+
+
+def error_text(settings) -> str:
+    """The last bake's error as the panel says it: from the camera's view where the bake
+    had one, else the estimate over the level's bounce light."""
+    if settings.last_camera_error >= 0.0:
+        return camera_text(settings.last_camera_error, settings.last_camera_range)
+    return f"est. error {range_text(*settings.last_estimated_range)}"
+
+
 def result_line(settings) -> str:
     """The top's line on the last bake: lights, time and, where it means something, the
-    estimated error; empty before a bake and after Clear."""
+    error; empty before a bake and after Clear."""
     if not settings.last_resolution:
         return ""
     line = f"{settings.light_count:,} lights in {settings.last_seconds:.1f} s"
     if estimate_is_shown(settings):
-        line += f", est. error {range_text(*settings.last_estimated_range)}"
+        line += f", {error_text(settings)}"
     return fit(line)
 
 
@@ -113,12 +134,21 @@ def sun_rows(settings) -> list[tuple[str, str]]:
             rows.append(("", fit(f"{sun['sun']}: {sun['skipped']}, no lights")))
             continue
         text = f"{sun['lights']:,} lights"
-        if estimate_is_shown(settings) and sun.get("estimated_range") is not None:
+        if estimate_is_shown(settings) and sun.get("camera_range") is not None:
+            text += f", {_camera_short(sun['camera_range'])}"
+        elif estimate_is_shown(settings) and sun.get("estimated_range") is not None:
             text += f", est. error {range_text(*sun['estimated_range'])}"
         room = LABEL_CHARS - SUN_BUTTON_CHARS
         name = fit(sun["sun"])[:max(8, room - len(text) - 2)]
         rows.append((sun["sun"], fit(f"{name}: {text}", room)))
     return rows
+
+
+def _camera_short(shown) -> str:
+    """A sun's error from the camera in its row: '9–16% from the camera', 'under 9% ...'."""
+    if shown[0] <= 0.0:
+        return f"under {100.0 * shown[1]:.0f}% from the camera"
+    return f"{range_text(*shown)} from the camera"
 
 
 def _sun_row(layout, name: str, line: str) -> None:
@@ -153,6 +183,8 @@ def explanation(settings, topic: str) -> str:
         seconds = (f"Baked in {settings.last_seconds:.2f} s at resolution "
                    f"{settings.last_resolution}; {settings.light_count:,} bounce lights in "
                    f"the scene, {settings.kept_count:,} of them kept or edited")
+        if estimate_is_shown(settings) and settings.last_camera_error >= 0.0:
+            return f"{seconds}. {_camera_explained(settings)}"
         if estimate_is_shown(settings):
             return (f"{seconds}; estimated error "
                     f"{range_text(*settings.last_estimated_range)} (against one light per "
@@ -164,6 +196,14 @@ def explanation(settings, topic: str) -> str:
         position = int(index) if index.isdigit() else -1
         return lines[position][1] if 0 <= position < len(lines) else ""
     return ""
+
+
+def _camera_explained(settings) -> str:
+    """The tooltip of the error from the camera: its range and what it is."""
+    low, high = settings.last_camera_range
+    said = (f"The error is under {high:.0%}: most of what was measured is the check's own "
+            f"noise" if low <= 0.0 else f"The error is {range_text(low, high)}")
+    return (f"{said}, judged where camera '{settings.last_camera}' looks. {CAMERA_TEXT}")
 
 
 class INDIRECT_SPOTLIGHTS_OT_explain(bpy.types.Operator):

@@ -18,7 +18,7 @@ import bpy
 import numpy as np
 
 from ..core import (bounce, clustering, estimate, framing, landing, ownership, reach, refine,
-                    scene_decisions, seen, threads)
+                    scene_decisions, seen, seen_error, threads)
 from ..core.decisions import Decision
 from ..core.errors import BakeError, BakeInputError
 from ..core.matching import limits_for_level
@@ -230,9 +230,14 @@ def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: 
     estimated = (_estimated_error(inputs.level, baked, settings.light_model) if estimate
                  else float("nan"))
     baked.seconds["estimate"] = time.perf_counter() - tick
+    camera = _camera_error(baked) if estimate else None
     baked.decisions += _ray_cast_decisions(inputs.level.rays)
     baked.seconds["total"] = time.perf_counter() - started
-    return _report(inputs, baked, settings, created, estimated)
+    report = _report(inputs, baked, settings, created, estimated)
+    if camera is not None:
+        report.camera_error, report.camera_range = camera.error, list(camera.shown)
+        report.camera = inputs.level.seen.view
+    return report
 
 
 def _check_finite(batches: list[emit.LightBatch]) -> None:
@@ -335,7 +340,7 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
     baked.decisions += solved.decisions
     # The self-estimate waits until the lights are out (bake_steps).
     baked.estimates.append((len(baked.sun_figures), solved.lights, solved.local_m, rsm,
-                            solved.area, solved.estimated_error))
+                            solved.area, solved.estimated_error, solved.shadows))
     baked.seconds["cluster"] += time.perf_counter() - tick
     baked.batches.append(_batch(sun, rsm, solved, settings))
     baked.flux_texels_w += rsm.total_flux_w
@@ -430,10 +435,18 @@ def _estimated_error(level: Level, baked: _Baked, light_model: str) -> float:
     """The bake's estimated error (refine.estimated_error at held-out receivers), weighted
     by each sun's flux; each sun's own, and the range shown for it, go into its figures."""
     weighted, figures = 0.0, []
-    for figure, lights, local_m, rsm, area, made in baked.estimates:
+    for figure, lights, local_m, rsm, area, made, shadows in baked.estimates:
         if not rsm.texel_count:
             baked.sun_figures[figure].update(estimated_error=0.0, estimated_range=[0.0, 0.0])
             continue
+        seen_from_camera = seen_error.camera_error(
+            level.rays, level.seen, rsm, level.reach_m, lights, shadows, light_model, area,
+            landing.visibility_test(level.rays, rsm.origin_m))
+        if seen_from_camera is not None:
+            baked.sun_figures[figure].update(camera_error=seen_from_camera.error,
+                                             camera_range=list(seen_from_camera.shown),
+                                             camera_error_raw=seen_from_camera.raw,
+                                             camera_truth_noise=seen_from_camera.noise)
         estimated = made  # the solve's, where it weighed two clusterings (core/choice.py)
         if estimated is None:
             held_out = landing.landing_receivers(
@@ -451,6 +464,20 @@ def _estimated_error(level: Level, baked: _Baked, light_model: str) -> float:
     if len(figures) == 1 and figures[0][1] == total:  # its own figure, not rounded via flux
         return figures[0][0]
     return weighted / max(total, 1e-300)
+
+
+def _camera_error(baked: _Baked) -> seen_error.CameraError | None:
+    """The suns' errors where the camera looks (their figures' camera_error_raw and
+    camera_truth_noise, weighted by each sun's flux); None where no sun has one."""
+    found = [(baked.sun_figures[figure], float(rsm.total_flux_w.sum()))
+             for figure, _, _, rsm, *_ in baked.estimates if rsm.texel_count]
+    found = [(figures, flux) for figures, flux in found if "camera_error_raw" in figures]
+    total = sum(flux for _, flux in found)
+    if not found or total <= 0.0:
+        return None
+    raw = sum(figures["camera_error_raw"] * flux for figures, flux in found) / total
+    noise = sum(figures["camera_truth_noise"] * flux for figures, flux in found) / total
+    return seen_error.CameraError(seen_error.without_noise(raw, noise), raw, noise)
 
 
 def _ray_cast_decisions(surfaces: RenderedSurfaces) -> list[dict]:

@@ -203,7 +203,7 @@ def emitted_rays(positions_m: np.ndarray, directions: np.ndarray, flux_w: np.nda
         return np.zeros((0, 3)), np.zeros((0, 3))
     rng = np.random.default_rng(seed)
     picked = rng.choice(len(weight), size=count, p=weight / weight.sum())
-    rays = _around(_spot_directions(count, rng), np.asarray(directions, dtype=np.float64)[picked])
+    rays = around(_spot_directions(count, rng), np.asarray(directions, dtype=np.float64)[picked])
     return np.asarray(positions_m, dtype=np.float64)[picked], rays
 
 
@@ -213,7 +213,7 @@ def rays_per_light(positions_m: np.ndarray, directions: np.ndarray, per_light: i
     directions (k*m, 3), the light of each ray (k*m,) int64). Deterministic for a seed."""
     k = len(positions_m)
     owner = np.repeat(np.arange(k), per_light)
-    rays = _around(_spot_directions(k * per_light, np.random.default_rng(seed)),
+    rays = around(_spot_directions(k * per_light, np.random.default_rng(seed)),
                    np.asarray(directions, dtype=np.float64)[owner])
     return np.asarray(positions_m, dtype=np.float64)[owner], rays, owner
 
@@ -225,10 +225,10 @@ def reflected_rays(normals: np.ndarray, seed: int = 0) -> np.ndarray:
     u1, u2 = np.random.default_rng(seed).random((2, len(normals)))
     cos, phi = np.sqrt(u1), 2.0 * np.pi * u2
     sin = np.sqrt(1.0 - cos * cos)
-    return _around(np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1), normals)
+    return around(np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1), normals)
 
 
-def _around(local: np.ndarray, normals: np.ndarray) -> np.ndarray:
+def around(local: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Directions (m, 3) given in a frame whose +Z is each normal (m, 3), in world space."""
     helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     tangent = np.cross(helper, normals)

@@ -186,9 +186,10 @@ def _row_terms(light_m: np.ndarray, direction: np.ndarray):
 
 
 def _profile(rows, part: slice, soften_m2: np.ndarray, lambertian: bool, columns,
-             work: np.ndarray) -> np.ndarray:
+             work: np.ndarray, receiver_soften_m2: np.ndarray | None = None) -> np.ndarray:
     """(s, m) profile(c) cos_r / (d² + soften) of the rows `part` of _row_terms `rows` at the
-    receivers of _receiver_terms `columns`: irradiance x pi / flux, in work (4, >= s, m).
+    receivers of _receiver_terms `columns`: irradiance x pi / flux, in work (4, >= s, m);
+    soften is the light's soften_m2 (s,), plus receiver_soften_m2 (m,) where given.
     Products, not an (s, m, 3) array: positions are level-local, so d² = |p|² + |q|² - 2 p.q
     loses nothing that matters against the texel size squared. Lambertian:
     c cos_r = max(a.(q-p), 0) max(n.(p-q), 0) / d²; a spot's 3c² - 2c³ needs c itself
@@ -204,6 +205,8 @@ def _profile(rows, part: slice, soften_m2: np.ndarray, lambertian: bool, columns
     if lambertian:
         out *= cos_r
         np.add(d2, soften_m2[part, None], out=cos_r)
+        if receiver_soften_m2 is not None:
+            cos_r += receiver_soften_m2[None, :]
         cos_r *= d2
         out /= cos_r
         return out
@@ -217,6 +220,8 @@ def _profile(rows, part: slice, soften_m2: np.ndarray, lambertian: bool, columns
     spare *= out
     spare *= cos_r
     d2 += soften_m2[part, None]
+    if receiver_soften_m2 is not None:
+        d2 += receiver_soften_m2[None, :]
     spare /= d2
     return spare
 
@@ -224,9 +229,11 @@ def _profile(rows, part: slice, soften_m2: np.ndarray, lambertian: bool, columns
 def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
                radius2_m2: np.ndarray, lambertian: np.ndarray, receiver_m: np.ndarray,
                receiver_normal: np.ndarray, texel_size_m: float,
-               group: np.ndarray | None = None) -> np.ndarray:
+               group: np.ndarray | None = None,
+               receiver_soften_m2: np.ndarray | None = None) -> np.ndarray:
     """Irradiance (s, m) W/m² at m receivers from s lights, or with `group` (s,) int64
-    ascending the sum over each group's lights, (group[-1] + 1, m).
+    ascending the sum over each group's lights, (group[-1] + 1, m). receiver_soften_m2 :
+    (m,) m², or None, added to d² at each receiver as the light's radius² is.
 
     light_m, direction : (s, 3) position m and unit axis; flux_w : (s,) W (one channel or a
     sum); radius2_m2 : (s,) the light's radius squared; lambertian : (s,) bool, profile c
@@ -250,7 +257,7 @@ def irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndarray,
         soften = radius2_m2[chosen] + texel_size_m ** 2
         for start in range(0, len(chosen), step):
             part = slice(start, start + step)
-            profile = _profile(rows, part, soften, kind, columns, work)
+            profile = _profile(rows, part, soften, kind, columns, work, receiver_soften_m2)
             if group is None:
                 out[chosen[part]] = weight[part, None] * profile
                 continue

@@ -24,8 +24,9 @@ COLUMNS, ROWS = 48, 32
 class View:
     """A camera's view, world space.
 
-    frame_m : (4, 3) m, the corners of the camera's frame in order round it (Blender's
-        Camera.view_frame, moved into the world): the rays pass through its cells.
+    frame_m : (4, 3) m, the corners of the camera's frame as Blender's Camera.view_frame
+        gives them (top right, bottom right, bottom left, top left), moved into the world:
+        the rays pass through its cells, row 0 at the top.
     eye_m : (3,) m the camera's position (a perspective camera: every ray leaves it), or
         None for an orthographic camera, whose rays leave the frame along `forward`.
     forward : (3,) unit, the way the camera looks.
@@ -44,13 +45,16 @@ class Seen:
 
     positions_m : (m, 3) m, the first surface under each grid ray; normals : (m, 3) unit,
     turned towards the camera; cells : (m,) int64, each receiver's grid cell (row-major in a
-    grid of shape `grid` (rows, columns)); view : the camera's name."""
+    grid of shape `grid` (rows, columns)); view : the camera's name; footprint_m : (m,) m,
+    or None, the width of each receiver's cell where the ray meets the surface, across the
+    ray (what one cell of the camera's view averages over there)."""
 
     positions_m: np.ndarray
     normals: np.ndarray
     cells: np.ndarray
     grid: tuple[int, int] = (ROWS, COLUMNS)
     view: str = "Camera"
+    footprint_m: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.positions_m)
@@ -62,9 +66,13 @@ def view_rays(view: View, columns: int = COLUMNS, rows: int = ROWS):
     u = (np.arange(columns) + 0.5) / columns
     v = (np.arange(rows) + 0.5) / rows
     uu, vv = (grid.ravel()[:, None] for grid in np.meshgrid(u, v))
-    c = np.asarray(view.frame_m, dtype=np.float64)
-    points = ((1 - uu) * (1 - vv) * c[0] + uu * (1 - vv) * c[1] + uu * vv * c[2]
-              + (1 - uu) * vv * c[3])
+    # Blender's frame runs top right, bottom right, bottom left, top left: columns go from
+    # the left edge to the right, rows from the top down, as an image's pixels do. (Until
+    # session 16 the columns ran down the frame: 48 rays across its height, 32 across its
+    # width.)
+    top_right, bottom_right, bottom_left, top_left = np.asarray(view.frame_m, np.float64)
+    points = ((1 - uu) * (1 - vv) * top_left + uu * (1 - vv) * top_right
+              + uu * vv * bottom_right + (1 - uu) * vv * bottom_left)
     if view.eye_m is None:
         directions = np.broadcast_to(np.asarray(view.forward, dtype=np.float64), points.shape)
         return points, np.array(directions)
@@ -82,10 +90,25 @@ def seen_receivers(rays: RayCaster, view: View, distance_m: float, origin_m: np.
     hit, locations, normals = rays.cast(origins, directions, distance_m)
     facing = facing_rays(normals, directions)
     return Seen(locations[hit] - np.asarray(origin_m, dtype=np.float64), facing[hit],
-                np.flatnonzero(hit), (rows, columns), view.name)
+                np.flatnonzero(hit), (rows, columns), view.name,
+                _footprint_m(view, columns, origins[hit], locations[hit]))
+
+
+def _footprint_m(view: View, columns: int, origins_m: np.ndarray,
+                 locations_m: np.ndarray) -> np.ndarray:
+    """(r,) m a cell's width at each hit (r, 3) m of rays from origins_m (r, 3) m: the
+    frame's cell width, grown with the distance along the view for a perspective camera."""
+    frame = np.asarray(view.frame_m, dtype=np.float64)
+    cell_m = np.linalg.norm(frame[0] - frame[3]) / columns  # top right to top left
+    if view.eye_m is None:
+        return np.full(len(locations_m), cell_m)
+    forward = np.asarray(view.forward, dtype=np.float64)
+    frame_depth_m = float((frame.mean(axis=0) - np.asarray(view.eye_m, np.float64)) @ forward)
+    depth_m = (locations_m - origins_m) @ forward
+    return cell_m * np.abs(depth_m) / max(abs(frame_depth_m), 1e-12)
 
 
 def shifted(seen: Seen, offset_m: np.ndarray) -> Seen:
     """The same receivers, positions moved by -offset_m (3,) m: into another frame."""
     return Seen(seen.positions_m - np.asarray(offset_m, dtype=np.float64), seen.normals,
-                seen.cells, seen.grid, seen.view)
+                seen.cells, seen.grid, seen.view, seen.footprint_m)

@@ -112,6 +112,14 @@ class BakeReport:
     estimated_range: list[float] = field(default_factory=lambda: [0.0, 0.0])
     """[low, high]: the error the bake shows, estimate.shown_range of estimated_error: what
     renders measured against that estimate."""
+    camera_error: float | None = None
+    """The relative error where the scene's camera looks, with shadows on both sides
+    (seen_error.camera_error), flux-weighted over the suns; None without a camera."""
+    camera: str = ""
+    """The camera whose view camera_error judges ('' without one)."""
+    camera_range: list[float] | None = None
+    """[low, high], the range shown for camera_error (seen_error.shown_range); low 0 where
+    the figure only says the error is under high."""
 
     @property
     def flux_relative_error(self) -> float:
@@ -121,10 +129,16 @@ class BakeReport:
 
     def summary(self) -> str:
         kept = f", kept {self.kept_lights} edited" if self.kept_lights else ""
-        return (f"Baked {self.lights} lights from {self.texels} texels "
-                f"in {self.seconds['total']:.2f} s{kept}; estimated error "
-                f"{estimate.range_text(*self.estimated_range)} (against one light per texel "
-                f"{100.0 * self.estimated_error:.1f}%)")
+        head = (f"Baked {self.lights} lights from {self.texels} texels "
+                f"in {self.seconds['total']:.2f} s{kept}; ")
+        if self.camera_error is not None and self.camera_range is not None:
+            low, high = self.camera_range
+            said = (f"under {100.0 * high:.0f}%" if low <= 0.0
+                    else f"about {100.0 * self.camera_error:.0f}% "
+                         f"({estimate.range_text(low, high)})")
+            return f"{head}error from camera '{self.camera}' {said}"
+        return (f"{head}estimated error {estimate.range_text(*self.estimated_range)} "
+                f"(against one light per texel {100.0 * self.estimated_error:.1f}%)")
 
     def decision_lines(self) -> list[str]:
         return [Decision(**decision).line() for decision in self.decisions]

@@ -33,7 +33,7 @@ class Rectangles:
             low, high = np.array(ranges, float).T
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = (at - starts_m[:, axis]) / directions[:, axis]
-            points = starts_m + t[:, None] * directions
+                points = starts_m + t[:, None] * directions
             inside = ((t > 0) & (t <= reach) & (t < best)
                       & np.all((points[:, others] >= low) & (points[:, others] <= high), axis=1))
             best[inside] = t[inside]
