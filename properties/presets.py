@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import os
 
+from ..bake.core import setting_table
+
 PRESETS = {
     # name: (resolution, distance_m, direction, color, depth_m)
     "DRAFT": (128, 1.5, 0.15, 0.15, 0.15),
@@ -19,7 +21,7 @@ PRESETS = {
 }
 
 FIGURES_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "preset_figures.json")
-LIGHTS_FOR = (("SPOT", "Game Engine"), ("AREA", "Blender Renders"))
+LIGHTS_FOR = tuple((choice.value, choice.label) for choice in setting_table.LIGHT_MODEL.choices)
 """The light models as the panel's Lights For names them, in its order."""
 
 

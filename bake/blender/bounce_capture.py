@@ -459,7 +459,7 @@ def _clustered(texels, origin: np.ndarray, request: BounceRequest, number: int,
     new = clustering.cluster(local, texels.normals, texels.flux_w, texels.surface_area_m2,
                              request.mode, request.limits)
     world = new.shifted(origin)
-    emitted_m = light_models.emitted_m("SPOT", world.positions_m, world.directions,
+    emitted_m = light_models.emitted_m(light_models.SPOT, world.positions_m, world.directions,
                                        world.area_m2, request.offset_m)
     casts = shadow_flags(request.shadows, surfaces, emitted_m, world.directions, reach_m)
     return BounceLights(number, world, texels, casts)

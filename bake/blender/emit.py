@@ -131,7 +131,7 @@ class LightBatch:
     intensity: float = 1.0
     shadows: np.ndarray | None = None
     bounce: int = 1
-    light_model: str = "SPOT"
+    light_model: str = light_models.SPOT
     clearance_m: np.ndarray | None = None
     """(k,) m an area light adds to its offset to clear its own surface
     (light_models.geometry)."""

@@ -44,7 +44,7 @@ LANDING_SEED, HELD_OUT_SEED = 11, 12
 """Ray seeds of the steering and of the held-out (reported) landing receivers."""
 MIN_LANDED = 64
 """Fewer landed rays than this (an open level whose light all escapes): texel receivers."""
-LAMBERTIAN = "AREA"
+LAMBERTIAN = light_models.AREA
 """The reported estimate's reference: one Lambertian emitter per texel, just off it (what one
 area light per texel emits), which measured far nearer the ground truth than one spot per
 texel (outdoor, RSM 96: 8.3 % against 24.6 %). Against it the estimate tracked the measured
@@ -340,7 +340,7 @@ def light_irradiance(light_m: np.ndarray, direction: np.ndarray, flux_w: np.ndar
     rectangles : for AREA, the lights' (clearance (k,) m, edges (k, 3), sides (k, 2) m) as
     emitted (solve.AreaShape), or None: then each is a point softened by its area."""
     offset_m, size_m = light_models.geometry(model, area_m2, texel_size_m)
-    is_area = model == "AREA"
+    is_area = model == light_models.AREA
     if is_area and rectangles is not None:
         clearance_m, edges, sides_m = rectangles
         return rectangle_irradiance(light_m + direction * (offset_m + clearance_m)[:, None],
@@ -421,7 +421,7 @@ def relative_error(total_difference: np.ndarray, reference: np.ndarray) -> float
     return float(np.abs(total_difference).sum() / denominator) if denominator > 0 else 0.0
 
 
-SHOWN_RANGE = {"SPOT": (0.25, 1.25), "AREA": (0.25, 2.0)}
+SHOWN_RANGE = {light_models.SPOT: (0.25, 1.25), light_models.AREA: (0.25, 2.0)}
 """What a bake shows of its estimate e: the range from low x e to high x e + RANGE_POINTS, by
 light model. Against renders (benchmarks/estimate_truth.py, docs/adaptive.md "The
 self-estimate": five levels, RSM 48-128, the hall apart) the measured error of spot bakes lay

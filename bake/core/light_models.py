@@ -19,9 +19,11 @@ import numpy as np
 
 from .units import SPOT_180_POWER_PER_FLUX, spot_power_and_color
 
-LIGHT_MODELS = ("SPOT", "AREA")
+SPOT, AREA = "SPOT", "AREA"
+"""The two light models, the one spelling of each (settings, reports, the panel's enum)."""
+LIGHT_MODELS = (SPOT, AREA)
 
-POWER_PER_FLUX = {"SPOT": SPOT_180_POWER_PER_FLUX, "AREA": 1.0}
+POWER_PER_FLUX = {SPOT: SPOT_180_POWER_PER_FLUX, AREA: 1.0}
 """Blender power (W) per watt of emitted flux by light type: a 180 deg / blend-1 spot emits a
 quarter of its power; an area light of spread 180 deg emits its power."""
 
@@ -33,7 +35,7 @@ AREA_OFFSET_TEXELS = 0.05
 def blender_type(model: str) -> str:
     """The Blender light type ('SPOT' or 'AREA') of a model."""
     check(model)
-    return "AREA" if model == "AREA" else "SPOT"
+    return "AREA" if model == AREA else "SPOT"  # Blender's own names, as it happens
 
 
 def check(model: str) -> str:
@@ -79,7 +81,7 @@ def geometry(model: str, area_m2: np.ndarray, texel_size_m: float,
     """
     area_m2 = np.asarray(area_m2, dtype=np.float64)
     check(model)
-    if model == "SPOT":
+    if model == SPOT:
         return np.full(len(area_m2), texel_size_m), np.zeros(len(area_m2))
     offset = np.full(len(area_m2), AREA_OFFSET_TEXELS * texel_size_m)
     if clearance_m is not None:
@@ -98,4 +100,4 @@ def emitted_m(model: str, positions_m: np.ndarray, directions: np.ndarray, area_
 def profile(model: str, cos_theta: np.ndarray) -> np.ndarray:
     """Intensity relative to on-axis at cos_theta (any shape), 0 behind the light."""
     c = np.clip(cos_theta, 0.0, 1.0)
-    return c if model == "AREA" else c * c * (3.0 - 2.0 * c)
+    return c if model == AREA else c * c * (3.0 - 2.0 * c)

@@ -63,7 +63,7 @@ class _Texels:
         texels' frame, or None: the texels are the receivers.
         receivers : at most this many receivers (default estimate.RECEIVERS /
         HELD_OUT_RECEIVERS). reference : the model of the one light per texel compared
-        against (estimate.LAMBERTIAN or "SPOT")."""
+        against (estimate.LAMBERTIAN or light_models.SPOT)."""
         self.reference_model = reference
         self.positions_m = np.asarray(positions_m, dtype=np.float64)
         self.normals = np.asarray(normals, dtype=np.float64)
@@ -287,7 +287,7 @@ def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
 
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
-                         error_target: float = 0.0, model: str = "SPOT", landing=None,
+                         error_target: float = 0.0, model: str = light_models.SPOT, landing=None,
                          history: list | None = None, report_error: bool = True):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
     the receivers that steered the splits; estimated_error reports on held-out ones). With
@@ -393,7 +393,7 @@ class _Clusters:
         self.sums[found], self.scale[found] = sums, scale
         diffs = self.differences(found)
         self.priority[found] = np.abs(diffs).sum(axis=1)
-        if self.model == "AREA":
+        if self.model == light_models.AREA:
             self.priority[found] *= 1.0 + OUTSIDE_WEIGHT * texels.outside_share(members, starts,
                                                                                 anchors)
         self.first_key[found] = texels.key[members[starts]]
@@ -498,7 +498,7 @@ class _Anchoring(_Texels):
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
-                    texel_size_m: float, model: str = "SPOT", landing=None,
+                    texel_size_m: float, model: str = light_models.SPOT, landing=None,
                     area=None, returned_share: np.ndarray | None = None) -> float:
     """Estimated error (fraction) of emitted lights against one Lambertian light per texel
     (held_out.held_out_error), at the held-out receivers (not those that steered the adaptive
@@ -522,7 +522,7 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
         ids = found[pick]
     members, starts, found = texels.groups(lights.labels, ids)
     rectangles = None
-    if model == "AREA" and area is not None and len(area.sides_m) == lights.count:
+    if model == light_models.AREA and area is not None and len(area.sides_m) == lights.count:
         rectangles = (area.clearance_m[found], area.edges[found], area.sides_m[found])
     light_m, direction = lights.positions_m[found], lights.directions[found]
     area_m2 = lights.area_m2[found]

@@ -112,7 +112,7 @@ def as_emitted(lights, shadows: np.ndarray, light_model: str, texel_size_m: floa
                                        lights.area_m2, texel_size_m, clearance)
     flux = lights.flux_w.sum(axis=1)
     shadows = np.asarray(shadows, dtype=bool)
-    if light_model != "AREA" or area is None:
+    if light_model != light_models.AREA or area is None:
         return Emitted(emitted_m[:, None, :], lights.directions, flux, np.zeros(lights.count),
                        np.zeros(lights.count, dtype=bool), shadows)
     across = np.cross(lights.directions, area.edges)

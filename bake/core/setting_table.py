@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import light_models
 from .bounce import DEFAULT_THRESHOLD, MAX_BOUNCES
 
 
@@ -119,10 +120,10 @@ MODE = Setting(
 
 LIGHT_MODEL = Setting(
     "light_model", "Lights For", "Where the bounce lights will be used: spot lights for a "
-    "game engine, area lights for Blender's renders", "SPOT", choices=(
-        Choice("SPOT", "Game Engine", "Spot lights just off their surfaces, which export to "
+    "game engine, area lights for Blender's renders", light_models.SPOT, choices=(
+        Choice(light_models.SPOT, "Game Engine", "Spot lights just off their surfaces, which export to "
                                       "glTF and game engines"),
-        Choice("AREA", "Blender Renders", "Area lights as large as their surfaces, the "
+        Choice(light_models.AREA, "Blender Renders", "Area lights as large as their surfaces, the "
                                           "closest to Cycles' own bounce (glTF has no area "
                                           "lights)")),
     flag="--light-model")

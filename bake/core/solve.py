@@ -329,7 +329,7 @@ def _shaped_steps(rsm, settings, limits, level, sun_color, steering, history):
             # Merging re-aggregates at the clusters' means: back onto their texels.
             lights = refine.anchored(lights, local_m, rsm.normals, rsm.texel_size_m)
     solved = SunLights(lights, limits, local_m, reach_m, np.zeros(0, dtype=bool), found)
-    if settings.light_model == "AREA":
+    if settings.light_model == light_models.AREA:
         _shape_area_lights(solved, rsm, level.rays, settings.is_fixed("cover"))
     return solved
 
@@ -353,7 +353,7 @@ def _shape_area_lights(solved: SunLights, rsm, rays: RayCaster, whole: bool) -> 
 def _uncovered(rays: RayCaster, rsm, lights, clearance_m, edges, sides_m):
     """(sides (k, 2) m, shift (k, 3) m, Decision): the area lights cut to the part of their
     rectangle that geometry does not cover (covered.py; one ray per cell towards the sun)."""
-    centres_m = light_models.emitted_m("AREA", lights.positions_m, lights.directions,
+    centres_m = light_models.emitted_m(light_models.AREA, lights.positions_m, lights.directions,
                                        lights.area_m2, rsm.texel_size_m, clearance_m)
     points_m = covered.cell_points_m(centres_m + rsm.origin_m, lights.directions, edges,
                                      sides_m)

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..blender import capture, emit, exr, render_scene
 from . import metrics, png
-from ..core import clustering, setting_table
+from ..core import clustering, light_models, setting_table
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
 from ..core.steps import staged
@@ -500,7 +500,7 @@ def evaluate_steps(context: bpy.types.Context, settings: EvaluateSettings,
     # The reference is always one plain spot per texel.
     baked_is_reference = (settings.bake.mode == "texel"
                           and reference == settings.bake.resolution
-                          and settings.bake.light_model == "SPOT")
+                          and settings.bake.light_model == light_models.SPOT)
     # Shares of the progress bar: the truth's two renders, the bake and its renders, and
     # the reference's (a guess; the time each takes depends on the level).
     ends = (0.3, 0.65) if reference > 0 and not baked_is_reference else (0.3, 1.0)
@@ -532,7 +532,8 @@ def evaluate_steps(context: bpy.types.Context, settings: EvaluateSettings,
                     _bake_and_render_steps(
                         temp, view_layer.name, replace(settings.bake, mode="texel",
                                                        resolution=reference,
-                                                       light_model="SPOT", light_budget=0),
+                                                       light_model=light_models.SPOT,
+                                                       light_budget=0),
                         truth, settings, directory, eevee=False),
                     ends[1], 1.0 - ends[1], announce=True)
                 seconds["per_texel"] = time.perf_counter() - tick
