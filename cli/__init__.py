@@ -46,16 +46,16 @@ import contextlib
 import dataclasses
 import json
 import os
-import secrets
 import shutil
 import signal
 import sys
 import threading
 
-EXIT_OK, EXIT_BAKE_FAILED, EXIT_USAGE = 0, 1, 2
-EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + 2, 128 + 15
-"""Cancelled by SIGINT (Ctrl-C) or SIGTERM: 128 + the signal's number, as shells report a
-process that a signal ended."""
+from .errors import (EXIT_BAKE_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_TERMINATED,  # noqa: F401
+                     EXIT_USAGE, CommandError, exit_code)
+from .files import (first_line, not_a_library, not_the_input, open_blend, same_file,
+                    temporary_beside, writable_file)
+
 
 
 class UsageError(Exception):
@@ -185,22 +185,16 @@ def run(argv: list[str], open_file: bool) -> int:
             from .evaluate import evaluate_command  # noqa: PLC0415 (needs bpy)
             return evaluate_command(args, open_file)
         return _bake_command(args, open_file)
-    except _CommandError as error:
+    except CommandError as error:
         return _fail(str(error), error.code)
-
-
-class _CommandError(Exception):
-    def __init__(self, message: str, code: int):
-        super().__init__(message)
-        self.code = code
 
 
 def _bake_command(args, open_file: bool) -> int:
     to_stdout = args.json == "-"
     with _Signals() as signals, _stdout_kept_for_the_report(to_stdout) as stdout:
         output = _checked_paths(args, open_file)
-        scene = _scene(args)
-        settings = _bake_settings(args, scene)
+        scene = chosen_scene(args)
+        settings = bake_settings(args, scene)
         if args.sun_sweep:
             report, steps = _sweep(args, scene, settings, signals)
         else:
@@ -267,10 +261,10 @@ class _Signals:
             self.received = number
 
     def check(self) -> None:
-        """A _CommandError with the signal's exit code, once a signal was received."""
+        """A CommandError with the signal's exit code, once a signal was received."""
         if self.received is not None:
             code, name = self._CODES[self.received]
-            raise _CommandError(f"cancelled by {name}: nothing was written", code)
+            raise CommandError(f"cancelled by {name}: nothing was written", code)
 
 
 _REPORT_FD: int | None = None
@@ -329,80 +323,32 @@ def _checked_paths(args, open_file: bool) -> str:
     import bpy
 
     if args.input:
-        _open(args.input)
+        open_blend(args.input)
     elif open_file:
-        raise _CommandError("give the .blend file to bake", EXIT_USAGE)
+        raise CommandError("give the .blend file to bake", EXIT_USAGE)
     source = bpy.data.filepath
     if args.in_place and not source:
-        raise _CommandError("--in-place needs a saved .blend file", EXIT_USAGE)
+        raise CommandError("--in-place needs a saved .blend file", EXIT_USAGE)
     # In place: the file itself, where the input is a symbolic link to it.
     output = (os.path.abspath(args.output) if args.output
               else os.path.realpath(source) if args.in_place else "")
     if not output:
-        raise _CommandError("give --output FILE.blend or --in-place", EXIT_USAGE)
+        raise CommandError("give --output FILE.blend or --in-place", EXIT_USAGE)
     if not args.in_place:
-        _not_the_input(output, source, "--output", "give --in-place to bake over the input")
-    _not_a_library(output, "--output")
-    _writable_file(output, "--output")
+        not_the_input(output, source, "--output", "give --in-place to bake over the input")
+    not_a_library(output, "--output")
+    writable_file(output, "--output")
     if args.json and args.json != "-":
-        _not_the_input(args.json, source, "--json", "name another file for the report")
-        if _same_file(args.json, output):
-            raise _CommandError(f"--json {args.json} is the output .blend too: name another "
+        not_the_input(args.json, source, "--json", "name another file for the report")
+        if same_file(args.json, output):
+            raise CommandError(f"--json {args.json} is the output .blend too: name another "
                                 "file for the report", EXIT_USAGE)
-        _not_a_library(args.json, "--json")
-        _writable_file(args.json, "--json")
+        not_a_library(args.json, "--json")
+        writable_file(args.json, "--json")
     return output
 
 
-def _same_file(path: str, other: str) -> bool:
-    """Whether two paths name one file: the same real path, or one file under two names
-    (a hard link)."""
-    if os.path.realpath(path) == os.path.realpath(other):
-        return True
-    try:
-        return os.path.samefile(path, other)
-    except OSError:  # either is missing: then only the real paths could be the same
-        return False
-
-
-def _not_the_input(path: str, source: str, option: str, advice: str) -> None:
-    if source and _same_file(path, source):
-        raise _CommandError(f"{option} {path} is the input file: {advice}", EXIT_USAGE)
-
-
-def _not_a_library(path: str, option: str) -> None:
-    """Refuse (EXIT_USAGE) a path that is a library the open file links: writing it would
-    replace what the level is made of (its next bake would find no sun)."""
-    import bpy
-
-    for library in bpy.data.libraries:
-        linked = os.path.abspath(bpy.path.abspath(library.filepath, library=library.library))
-        if _same_file(path, linked):
-            raise _CommandError(f"{option} {path} is the library '{library.name}' that the "
-                                "input links: name another file", EXIT_USAGE)
-
-
-def _writable_file(path: str, option: str) -> None:
-    """Refuse (EXIT_USAGE) a path whose folder cannot be written to, that is a folder, a
-    symbolic link or no regular file (a device, a pipe): the result is written beside it and
-    renamed into place, which would replace the link or the device by a regular file."""
-    _utf8_path(path, option)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
-        raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
-    if os.path.isdir(path):
-        raise _CommandError(f"cannot write to {path}: it is a folder", EXIT_USAGE)
-    named = f"{option} {path}"
-    if os.path.islink(path):
-        raise _CommandError(f"{named} is a symbolic link: give the file it points to",
-                            EXIT_USAGE)
-    if os.path.lexists(path) and not os.path.isfile(path):
-        raise _CommandError(f"{named} is not a regular file (a device or a pipe?)"
-                            + ("; '--json -' prints the report on stdout"
-                               if option == "--json" else ""), EXIT_USAGE)
-
-
-def _scene(args):
+def chosen_scene(args):
     """The scene named by --scene, or the active one."""
     import bpy
 
@@ -410,11 +356,11 @@ def _scene(args):
         return bpy.context.scene
     scene = bpy.data.scenes.get(args.scene)
     if scene is None:
-        raise _CommandError(f"no scene named '{args.scene}'", EXIT_USAGE)
+        raise CommandError(f"no scene named '{args.scene}'", EXIT_USAGE)
     return scene
 
 
-def _bake_settings(args, scene):
+def bake_settings(args, scene):
     """The scene's stored settings, as the panel's button bakes them, changed by the options
     given (each option's dest is its setting's name in the table)."""
     from ..bake.core import setting_table
@@ -433,7 +379,7 @@ def _bake_settings(args, scene):
         return dataclasses.replace(stored, limits=dataclasses.replace(stored.limits, **limits),
                                    **given).validated()
     except (ValueError, BakeError) as error:
-        raise _CommandError(str(error), EXIT_USAGE) from error
+        raise CommandError(str(error), EXIT_USAGE) from error
 
 
 def _bake(args, scene, settings, signals: _Signals):
@@ -458,9 +404,9 @@ def _bake(args, scene, settings, signals: _Signals):
             report = bake(bpy.context, settings, progress, keep_edits=not args.rebake_all)
     except BakeCancelled as error:
         signals.check()
-        raise _CommandError(str(error), EXIT_BAKE_FAILED) from error
+        raise CommandError(str(error), EXIT_BAKE_FAILED) from error
     except BakeError as error:
-        raise _CommandError(str(error), _exit_code(error)) from error
+        raise CommandError(str(error), exit_code(error)) from error
     scene.indirect_spotlights.bounce_intensity = settings.bounce_intensity
     scene.indirect_spotlights.store_report(report)
     return report
@@ -476,7 +422,7 @@ def _sweep(args, scene, settings, signals: _Signals):
         values = sweep.sweep_values(*args.sun_sweep)
         sun = sweep.swept_sun(scene, settings.sun_name)
     except ValueError as error:
-        raise _CommandError(str(error), EXIT_USAGE) from error
+        raise CommandError(str(error), EXIT_USAGE) from error
 
     def bake_once():
         signals.check()
@@ -492,13 +438,6 @@ def _sweep(args, scene, settings, signals: _Signals):
         return sweep.sweep(scene, sun, values, bake_once, printed)
 
 
-def _exit_code(error) -> int:
-    """EXIT_USAGE for a BakeInputError (the input must change), else EXIT_BAKE_FAILED."""
-    from ..bake.core.errors import BakeInputError
-
-    return EXIT_USAGE if isinstance(error, BakeInputError) else EXIT_BAKE_FAILED
-
-
 def _report_text(report, output: str, lights_in_file: int, one_line: bool,
                  steps: list[dict] | None = None) -> str:
     """The report as JSON text (one line, or indented), with the output's path, the
@@ -511,7 +450,7 @@ def _report_text(report, output: str, lights_in_file: int, one_line: bool,
     try:
         return json.dumps(figures, allow_nan=False, indent=None if one_line else 2)
     except ValueError as error:
-        raise _CommandError(f"the bake report holds a number that is not finite ({error})",
+        raise CommandError(f"the bake report holds a number that is not finite ({error})",
                             EXIT_BAKE_FAILED) from error
 
 
@@ -527,17 +466,17 @@ def _write(output: str, report_path: str | None, report_text: str,
     target = report_path or output
     try:
         if report_path:
-            written.append((_temporary_beside(report_path), report_path))
+            written.append((temporary_beside(report_path), report_path))
             with open(written[-1][0], "w", encoding="utf-8") as stream:
                 stream.write(report_text)
         target = output
-        written.append((_temporary_beside(output), output))
+        written.append((temporary_beside(output), output))
         # Blender writes the file itself, and would make a .blend1 of one that exists.
         os.remove(written[-1][0])
         try:
             bpy.ops.wm.save_as_mainfile(filepath=written[-1][0], copy=True)
         except RuntimeError as error:
-            raise _CommandError(f"cannot save {output}: {_first_line(error)}",
+            raise CommandError(f"cannot save {output}: {first_line(error)}",
                                 EXIT_BAKE_FAILED) from error
         if signals is not None:
             signals.check()
@@ -548,55 +487,13 @@ def _write(output: str, report_path: str | None, report_text: str,
         written.clear()
     except OSError as error:
         verb = "save" if target == output else "write"
-        raise _CommandError(f"cannot {verb} {target}: {error.strerror or error}",
+        raise CommandError(f"cannot {verb} {target}: {error.strerror or error}",
                             EXIT_BAKE_FAILED) from error
     finally:
         for temporary, _ in written:
             for path in (temporary, temporary + "@"):  # and Blender's own temporary file
                 if os.path.lexists(path):
                     os.remove(path)
-
-
-def _temporary_beside(target: str) -> str:
-    """A new, empty, hidden file in target's folder, made with the mode a new file gets
-    (the umask's); its path."""
-    folder, name = os.path.split(os.path.abspath(target))
-    while True:
-        path = os.path.join(folder, f".{name[:64]}.{secrets.token_hex(4)}.tmp")
-        try:
-            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-            return path
-        except FileExistsError:
-            continue
-
-
-def _first_line(error: BaseException) -> str:
-    text = str(error).strip().splitlines()
-    return text[-1] if text else type(error).__name__
-
-
-def _utf8_path(path: str, what: str) -> None:
-    """Refuse (EXIT_USAGE) a path Blender cannot take: one whose bytes are not UTF-8 (the
-    shell passes them through as they are; Blender decodes paths as UTF-8)."""
-    try:
-        path.encode("utf-8")
-    except UnicodeEncodeError as error:
-        shown = os.fsencode(path).decode("utf-8", "backslashreplace")
-        raise _CommandError(f"{what} {shown} holds bytes that are not UTF-8, which Blender "
-                            "cannot read: rename it", EXIT_USAGE) from error
-
-
-def _open(path: str) -> None:
-    import bpy
-    _utf8_path(path, "the input")
-    if os.path.isdir(path):
-        raise _CommandError(f"{path} is a folder, not a .blend file", EXIT_USAGE)
-    if not os.path.isfile(path):
-        raise _CommandError(f"no such file: {path}", EXIT_USAGE)
-    try:
-        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path), load_ui=False)
-    except RuntimeError as error:
-        raise _CommandError(f"cannot open {path}: {_first_line(error)}", EXIT_USAGE) from error
 
 
 def _progress_printer():

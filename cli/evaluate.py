@@ -7,14 +7,15 @@ import json
 import os
 import sys
 
-from . import (EXIT_BAKE_FAILED, EXIT_OK, EXIT_USAGE, _bake_settings, _CommandError,
-               _exit_code, _not_the_input, _open, _scene, _temporary_beside, _writable_file)
+from . import bake_settings, chosen_scene
+from .errors import EXIT_BAKE_FAILED, EXIT_OK, EXIT_USAGE, CommandError, exit_code
+from .files import not_the_input, open_blend, temporary_beside, writable_file
 
 
 def _writable_folder(path: str) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
-        raise _CommandError(f"cannot write to {folder}", EXIT_USAGE)
+        raise CommandError(f"cannot write to {folder}", EXIT_USAGE)
 
 
 def _settings(args, scene):
@@ -23,7 +24,7 @@ def _settings(args, scene):
     from ..bake.core.errors import BakeError
     from ..bake.evaluation.evaluate import EvaluateSettings
 
-    bake = dataclasses.replace(_bake_settings(args, scene), max_bounces=args.bounces)
+    bake = dataclasses.replace(bake_settings(args, scene), max_bounces=args.bounces)
     try:
         return EvaluateSettings(
             bake=bake.validated(), bounces=args.bounces,
@@ -33,7 +34,7 @@ def _settings(args, scene):
             texel_resolution=args.texel_resolution,
             light_noise=not args.no_light_noise).validated()
     except (ValueError, BakeError) as error:
-        raise _CommandError(str(error), EXIT_USAGE) from error
+        raise CommandError(str(error), EXIT_USAGE) from error
 
 
 def _summary(evaluation) -> str:
@@ -54,13 +55,13 @@ def _summary(evaluation) -> str:
 
 def _write_figures(path: str, figures: dict) -> None:
     """The figures as JSON: to a temporary file beside path, renamed over it when whole."""
-    temporary = _temporary_beside(path)
+    temporary = temporary_beside(path)
     try:
         with open(temporary, "w", encoding="utf-8") as stream:
             json.dump(figures, stream, indent=2)
         os.replace(temporary, path)
     except OSError as error:
-        raise _CommandError(f"cannot write {path}: {error.strerror or error}",
+        raise CommandError(f"cannot write {path}: {error.strerror or error}",
                             EXIT_BAKE_FAILED) from error
     finally:
         if os.path.lexists(temporary):
@@ -74,21 +75,21 @@ def evaluate_command(args, open_file: bool) -> int:
     from ..bake.evaluation.evaluate import evaluate
 
     if args.input:
-        _open(args.input)
+        open_blend(args.input)
     elif open_file:
-        raise _CommandError("give the .blend file to evaluate", EXIT_USAGE)
+        raise CommandError("give the .blend file to evaluate", EXIT_USAGE)
     if not args.json and not args.images:
-        raise _CommandError("give --json FILE and/or --images DIR", EXIT_USAGE)
+        raise CommandError("give --json FILE and/or --images DIR", EXIT_USAGE)
     if args.json:
-        _not_the_input(args.json, bpy.data.filepath, "--json", "name another file for the "
+        not_the_input(args.json, bpy.data.filepath, "--json", "name another file for the "
                        "figures")
-        _writable_file(args.json, "--json")
-    scene = _scene(args)
+        writable_file(args.json, "--json")
+    scene = chosen_scene(args)
     settings = _settings(args, scene)
     images = os.path.abspath(args.images) if args.images else None
     if images:
         if os.path.exists(images) and not os.path.isdir(images):
-            raise _CommandError(f"--images {images} is a file, not a folder", EXIT_USAGE)
+            raise CommandError(f"--images {images} is a file, not a folder", EXIT_USAGE)
         _writable_folder(images)
         os.makedirs(images, exist_ok=True)
 
@@ -99,7 +100,7 @@ def evaluate_command(args, open_file: bool) -> int:
                                   lambda text: print(f"indirect_spotlights: {text}",
                                                      file=sys.stderr))
     except BakeError as error:
-        raise _CommandError(str(error), _exit_code(error)) from error
+        raise CommandError(str(error), exit_code(error)) from error
     for warning in evaluation.warnings:
         print(f"indirect_spotlights: warning: {warning}", file=sys.stderr)
     if args.json:

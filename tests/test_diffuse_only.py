@@ -105,11 +105,11 @@ def test_a_light_link_is_left_empty_and_an_artists_link_is_kept(level):
 def test_the_command_line_option_overrides_the_scenes_setting(level, tmp_path):
     parse = cli.build_parser().parse_args
     level.indirect_spotlights.diffuse_only = False
-    assert not cli._bake_settings(parse(["bake"]), level).diffuse_only
-    assert cli._bake_settings(parse(["bake", "--diffuse-only"]), level).diffuse_only
+    assert not cli.bake_settings(parse(["bake"]), level).diffuse_only
+    assert cli.bake_settings(parse(["bake", "--diffuse-only"]), level).diffuse_only
     level.indirect_spotlights.diffuse_only = True
-    assert cli._bake_settings(parse(["bake"]), level).diffuse_only
-    assert not cli._bake_settings(parse(["bake", "--no-diffuse-only"]), level).diffuse_only
+    assert cli.bake_settings(parse(["bake"]), level).diffuse_only
+    assert not cli.bake_settings(parse(["bake", "--no-diffuse-only"]), level).diffuse_only
 
     # Through to the lights of the saved file.
     path, output = str(tmp_path / "level.blend"), str(tmp_path / "baked.blend")
