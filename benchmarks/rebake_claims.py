@@ -27,7 +27,7 @@ import bpy
 import numpy as np
 
 import indirect_spotlights
-from indirect_spotlights.bake.blender import emit, pipeline
+from indirect_spotlights.bake.blender import edits, emit, pipeline
 from indirect_spotlights.bake.core import ownership
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
@@ -69,7 +69,7 @@ def measure(path: str, mode: str, model: str, seen: dict) -> tuple[int, int, flo
     for index, ob in enumerate(sorted(emit.generated_lights(scene), key=lambda ob: ob.name)):
         if index % 10 == 3 and not ob.indirect_spotlight.returns:
             ob.indirect_spotlight.keep = True
-    kept = emit.protected_lights(scene)
+    kept = edits.protected_lights(scene)
     records = {record.bake_id: np.array(record.position_m)
                for record in scene.indirect_spotlights.sources}
     kept_rows = {int(np.argmin(np.linalg.norm(lights.positions_m
@@ -101,7 +101,7 @@ def finer(path: str, mode: str, model: str, resolution: int) -> tuple[float, flo
         if index % 10 == 3 and not ob.indirect_spotlight.returns:
             ob.indirect_spotlight.keep = True
     kept_w = sum(float(np.sum(ob.indirect_spotlight.flux_w))
-                 for ob in emit.protected_lights(scene))
+                 for ob in edits.protected_lights(scene))
     settings = BakeSettings(resolution=resolution, mode=mode, light_model=model)
     new_w = float(np.sum(bake(bpy.context, settings).flux_texels_w))
     bpy.ops.wm.open_mainfile(filepath=path)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import bpy
 
-from ..bake.blender.emit import generated_lights, record_visibility, remove_generated
+from ..bake.blender.edits import generated_lights, record_visibility
+from ..bake.blender.emit import remove_generated
 from ..properties import has_generated_lights
 from .bake import RUNNING_MESSAGE, is_running
 

@@ -18,7 +18,7 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
                        IntProperty, PointerProperty, StringProperty)
 
 from ..bake.core import setting_table
-from ..bake.blender import emit, live, preview, render_scene
+from ..bake.blender import edits, emit, live, preview, render_scene
 from ..bake.core.matching import MatchLimits
 from ..bake.core.settings import BakeReport, BakeSettings
 from . import presets
@@ -393,7 +393,7 @@ class _Counted:
     def __init__(self):
         self.kept: set[int] = set()
         self.uncut: set[int] = set()
-        self.members = emit._Members()  # valid while no light changes collection
+        self.members = edits.Members()  # valid while no light changes collection
         self.names: dict[int, str] = {}  # bake_id -> object name, as last counted
 
 
@@ -431,7 +431,7 @@ def count_lights(scene: bpy.types.Scene) -> None:
 
 def _note(counted: _Counted, ob: bpy.types.Object) -> None:
     key = ob.session_uid
-    if emit.is_protected(ob, counted.members):
+    if edits.is_protected(ob, counted.members):
         counted.kept.add(key)
     else:
         counted.kept.discard(key)

@@ -12,7 +12,7 @@ import pytest
 
 import builders
 from indirect_spotlights import cli
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.bake.blender.versions import eevee_engine_id
 from indirect_spotlights.bake.core.settings import BakeSettings
 
@@ -44,12 +44,12 @@ def test_diffuse_only_is_the_default_and_survives_a_rebake(level):
     lights = emit.generated_lights(level)
     assert len(lights) > 5
     assert all(_reach(ob) == (DIFFUSE_ONLY, SEEN) for ob in lights)
-    assert not any(emit.is_edited(ob) for ob in lights)  # the bake's own settings: no edit
+    assert not any(edits.is_edited(ob) for ob in lights)  # the bake's own settings: no edit
     _bake()
     again = emit.generated_lights(level)
     assert sorted(ob.name for ob in again) == sorted(ob.name for ob in lights)
     assert all(_reach(ob) == (DIFFUSE_ONLY, SEEN) for ob in again)
-    assert not emit.protected_lights(level)
+    assert not edits.protected_lights(level)
 
 
 def test_an_artists_specular_is_an_edit_that_a_rebake_keeps(level):
@@ -61,14 +61,14 @@ def test_an_artists_specular_is_an_edit_that_a_rebake_keeps(level):
     eevee_light, cycles_light = lights[-1], lights[-2]
     eevee_light.data.specular_factor = 1.0
     cycles_light.visible_glossy = True
-    assert emit.edited_settings(eevee_light) == ["specular_factor"]
-    assert emit.edited_settings(cycles_light) == ["visible_glossy"]
+    assert edits.edited_settings(eevee_light) == ["specular_factor"]
+    assert edits.edited_settings(cycles_light) == ["visible_glossy"]
     _bake()
     assert level.objects[eevee_light.name].data.specular_factor == 1.0
     assert level.objects[cycles_light.name].visible_glossy
-    assert {ob.name for ob in emit.protected_lights(level)} == {eevee_light.name,
+    assert {ob.name for ob in edits.protected_lights(level)} == {eevee_light.name,
                                                               cycles_light.name}
-    others = [ob for ob in emit.generated_lights(level) if not emit.is_protected(ob)]
+    others = [ob for ob in emit.generated_lights(level) if not edits.is_protected(ob)]
     assert others and all(_reach(ob) == (DIFFUSE_ONLY, SEEN) for ob in others)
     # The kept lights' surfaces were not baked again beside them.
     after = np.sum([ob.indirect_spotlight.flux_w for ob in emit.generated_lights(level)],
@@ -81,7 +81,7 @@ def test_turned_off_the_next_bake_lights_glossy_surfaces_and_volumes(level):
     level.indirect_spotlights.diffuse_only = False
     _bake()
     lights = emit.generated_lights(level)
-    assert not emit.protected_lights(level)  # the bake changed them, not the artist
+    assert not edits.protected_lights(level)  # the bake changed them, not the artist
     for ob in lights:
         data, seen = _reach(ob)
         assert data == DIFFUSE_ONLY | {"specular_factor": 1.0, "volume_factor": 1.0}
@@ -97,7 +97,7 @@ def test_a_light_link_is_left_empty_and_an_artists_link_is_kept(level):
     characters = bpy.data.collections.new("Characters")
     linked = lights[0]
     linked.light_linking.blocker_collection = characters
-    assert emit.edited_settings(linked) == ["light_blockers"]
+    assert edits.edited_settings(linked) == ["light_blockers"]
     _bake()
     assert level.objects[linked.name].light_linking.blocker_collection == characters
 
@@ -146,7 +146,7 @@ def _mirror_floor_and_a_sunlit_wall(scene):
 def _render_bounce_lights_alone(scene, engine, path):
     """The brightest pixel of a small render in which only the generated lights shine."""
     for ob in scene.objects:
-        if ob.type == "LIGHT" and not emit.is_generated(ob):
+        if ob.type == "LIGHT" and not edits.is_generated(ob):
             ob.hide_render = True
     render = scene.render
     render.engine = engine
@@ -160,7 +160,7 @@ def _render_bounce_lights_alone(scene, engine, path):
     pixels = np.array(image.pixels[:]).reshape(-1, 4)[:, :3]
     bpy.data.images.remove(image)
     for ob in scene.objects:
-        if ob.type == "LIGHT" and not emit.is_generated(ob):
+        if ob.type == "LIGHT" and not edits.is_generated(ob):
             ob.hide_render = False
     return float(pixels.max())
 

@@ -1,5 +1,5 @@
 """Edits a re-bake keeps: any change of what the bake set on a generated light, not only its
-place, aim, colour and power (emit.is_edited)."""
+place, aim, colour and power (edits.is_edited)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import builders
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.bake.blender.pipeline import bake
 from indirect_spotlights.bake.core.settings import BakeSettings
 
@@ -108,9 +108,9 @@ def test_a_rebake_keeps_any_edit_of_what_the_bake_set(empty_scene, edit):
     bake(bpy.context, _settings(model))
     total_before = _flux(empty_scene)
     ob = max(emit.generated_lights(empty_scene), key=lambda light: light.data.energy)
-    assert not emit.is_edited(ob)
+    assert not edits.is_edited(ob)
     change(ob)
-    assert emit.is_edited(ob)
+    assert edits.is_edited(ob)
     name, edited = ob.name, read(ob)
     placed = (tuple(ob.matrix_basis.to_translation()), tuple(ob.matrix_basis.to_quaternion()),
               ob.data.energy, tuple(ob.data.color))
@@ -130,13 +130,13 @@ def test_show_and_hide_are_no_edit_but_hiding_one_light_is(empty_scene):
     bake(bpy.context, _settings())
     lights = emit.generated_lights(empty_scene)
     assert bpy.ops.indirect_spotlights.show(show=False) == {"FINISHED"}
-    assert not any(emit.is_edited(ob) for ob in lights)
+    assert not any(edits.is_edited(ob) for ob in lights)
     assert bpy.ops.indirect_spotlights.show(show=True) == {"FINISHED"}
-    assert not any(emit.is_protected(ob) for ob in lights)
+    assert not any(edits.is_protected(ob) for ob in lights)
     lights[0].hide_render = True
-    assert emit.edited_settings(lights[0]) == ["hide_render"]
+    assert edits.edited_settings(lights[0]) == ["hide_render"]
     bake(bpy.context, _settings())
-    assert [ob.name for ob in emit.protected_lights(empty_scene)] == [lights[0].name]
+    assert [ob.name for ob in edits.protected_lights(empty_scene)] == [lights[0].name]
 
 
 def test_lights_baked_before_the_record_count_only_what_they_recorded(empty_scene):
@@ -145,12 +145,12 @@ def test_lights_baked_before_the_record_count_only_what_they_recorded(empty_scen
     builders.small_level(empty_scene)
     bake(bpy.context, _settings())
     old, new = emit.generated_lights(empty_scene)[:2]
-    del old.indirect_spotlight[emit._BAKED]
+    del old.indirect_spotlight[edits.BAKED]
     for ob in (old, new):
         ob.data.spot_size = 0.5
-    assert not emit.is_edited(old) and emit.is_edited(new)
+    assert not edits.is_edited(old) and edits.is_edited(new)
     old.data.energy *= 2.0
-    assert emit.is_edited(old)
+    assert edits.is_edited(old)
 
 
 def test_a_reused_light_is_fresh_and_moves_to_the_scenes_collection(empty_scene):
@@ -168,11 +168,11 @@ def test_a_reused_light_is_fresh_and_moves_to_the_scenes_collection(empty_scene)
     assert len(first.objects) == 0
     names = sorted(ob.name for ob in lights)
     for ob in lights:
-        del ob.indirect_spotlight[emit._BAKED]
+        del ob.indirect_spotlight[edits.BAKED]
         ob.data.specular_factor = 0.5
     bake(bpy.context, _settings())
     lights = emit.generated_lights(empty_scene)
-    assert sorted(ob.name for ob in lights) == names and not emit.protected_lights(empty_scene)
+    assert sorted(ob.name for ob in lights) == names and not edits.protected_lights(empty_scene)
     assert {ob.data.specular_factor for ob in lights} == {0.0}  # fresh: Diffuse Only
 
 
@@ -184,9 +184,9 @@ def test_the_record_survives_a_save_and_reload(empty_scene, tmp_path):
     bpy.ops.wm.open_mainfile(filepath=path)
     scene = bpy.context.scene
     lights = emit.generated_lights(scene)
-    assert not any(emit.is_edited(ob) for ob in lights)
+    assert not any(edits.is_edited(ob) for ob in lights)
     lights[0].data.spot_size = 0.5
-    assert emit.edited_settings(lights[0]) == ["spot_size"]
+    assert edits.edited_settings(lights[0]) == ["spot_size"]
     bake(bpy.context, _settings())
     assert scene.objects[lights[0].name].data.spot_size == pytest.approx(0.5)
 
@@ -198,10 +198,10 @@ def test_the_record_names_its_collection_and_a_rename_is_no_move(empty_scene):
     builders.small_level(empty_scene)
     bake(bpy.context, _settings())
     lights = emit.generated_lights(empty_scene)
-    assert {type(ob.indirect_spotlight[emit._BAKED]["collection"]) for ob in lights} == {str}
+    assert {type(ob.indirect_spotlight[edits.BAKED]["collection"]) for ob in lights} == {str}
     empty_scene.indirect_spotlights.collection.name = "Bounce lights"
-    assert not any(emit.is_edited(ob) for ob in lights)
+    assert not any(edits.is_edited(ob) for ob in lights)
     bake(bpy.context, _settings())
-    assert not emit.protected_lights(empty_scene)
-    assert {ob.indirect_spotlight[emit._BAKED]["collection"]
+    assert not edits.protected_lights(empty_scene)
+    assert {ob.indirect_spotlight[edits.BAKED]["collection"]
             for ob in emit.generated_lights(empty_scene)} == {"Bounce lights"}

@@ -18,7 +18,7 @@ import bpy
 import pytest
 
 import builders
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.demo import cornell_box
 from indirect_spotlights.operators import bake as bake_operators
 from indirect_spotlights.operators.bake import (INDIRECT_SPOTLIGHTS_OT_bake,
@@ -120,7 +120,7 @@ def _run_to_the_end(operator, context) -> set:
 
 def _lights_state(scene):
     return sorted((ob.name, ob.data.energy, tuple(ob.location), ob.indirect_spotlight.bake_id,
-                   emit.is_edited(ob)) for ob in emit.generated_lights(scene))
+                   edits.is_edited(ob)) for ob in emit.generated_lights(scene))
 
 
 @pytest.fixture
@@ -164,7 +164,7 @@ def test_rebake_all_asks_then_runs_modal_and_esc_leaves_the_lights_as_they_were(
     operator.execute(context)
     assert _run_to_the_end(operator, context) == {"FINISHED"}
     after = emit.generated_lights(cornell)
-    assert len(after) == baked_count and not emit.protected_lights(cornell)
+    assert len(after) == baked_count and not edits.protected_lights(cornell)
     assert deleted in {ob.name for ob in after}
     assert window_manager.timers == [] and window_manager.progress[-1] == "end"
 

@@ -14,7 +14,7 @@ import pytest
 
 import builders
 from indirect_spotlights.bake.core import clustering
-from indirect_spotlights.bake.blender import emit, exr
+from indirect_spotlights.bake.blender import edits, emit, exr
 from indirect_spotlights.bake.core.errors import BakeCancelled, BakeError
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
@@ -49,7 +49,7 @@ def _snapshot(scene):
                    layer.use_pass_diffuse_color),
         "objects": sorted((ob.name, ob.hide_render, ob.visible_camera, ob.visible_shadow,
                            ob.is_holdout, tuple(ob.location), tuple(ob.rotation_quaternion))
-                          for ob in scene.objects if not emit.is_generated(ob)),
+                          for ob in scene.objects if not edits.is_generated(ob)),
         "layer collections": list(walk(layer.layer_collection)),
         "figures": (scene.indirect_spotlights.last_lights, scene.indirect_spotlights.last_texels),
         "temporary files": sorted(glob.glob(os.path.join(tempfile.gettempdir(),

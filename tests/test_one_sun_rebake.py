@@ -7,7 +7,7 @@ import pytest
 
 import builders
 from indirect_spotlights import cli
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.bake.blender.pipeline import bake
 from indirect_spotlights.bake.core.settings import BakeSettings
 
@@ -34,7 +34,7 @@ def _lights_of(scene, sun_name):
 def _records_of(scene, sun_name):
     """(bake id, position, normal, area, texels recorded) of each of the sun's records."""
     return sorted((record.bake_id, tuple(record.position_m), tuple(record.normal),
-                   record.area_m2, len(emit._seeds_of(record)))
+                   record.area_m2, len(edits.seeds_of(record)))
                   for record in scene.indirect_spotlights.sources
                   if record.sun is not None and record.sun.name == sun_name)
 

@@ -15,7 +15,7 @@ import pytest
 
 import builders
 from indirect_spotlights import operators, properties, ui
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.bake.core.decisions import Decision
 from indirect_spotlights.bake.core.settings import BakeReport
 from indirect_spotlights.ui import panel
@@ -355,7 +355,7 @@ def test_clear_report_leaves_nothing_of_the_bake_in_the_panel(empty_scene):
 
 def _truth(scene):
     lights = emit.generated_lights(scene)
-    return len(lights), sum(emit.is_protected(ob) for ob in lights)
+    return len(lights), sum(edits.is_protected(ob) for ob in lights)
 
 
 def test_the_counts_follow_edits_keeps_and_deletions(empty_scene):
@@ -392,7 +392,8 @@ def test_the_sidebar_draws_without_reading_the_lights(empty_scene, monkeypatch):
 
     for name in ("generated_lights", "protected_lights", "is_edited", "is_protected",
                  "kept_by_partner", "edited_settings"):
-        monkeypatch.setattr(emit, name, refuse)
+        monkeypatch.setattr(edits, name, refuse)
+        monkeypatch.setattr(emit, name, refuse, raising=False)
         monkeypatch.setattr(panel, name, refuse, raising=False)
     drawn = draw_sidebar(poll=True)
     assert len(_all_texts(drawn)) > 5

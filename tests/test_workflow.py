@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import builders
-from indirect_spotlights.bake.blender import emit
+from indirect_spotlights.bake.blender import edits, emit
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake, bake_steps
 from indirect_spotlights.demo import cornell_box
@@ -42,13 +42,13 @@ def test_hand_edits_and_keep_survive_a_rebake(baked):
     recoloured.data.color = (0.2, 0.3, 1.0)
     repowered.data.energy *= 3.0
     marked.indirect_spotlight.keep = True
-    assert [emit.is_edited(ob) for ob in lights[:5]] == [True, True, True, True, False]
-    assert not any(emit.is_edited(ob) for ob in lights[5:])
-    edits = {ob.name: (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
-                       ob.data.energy) for ob in lights[:5]}
+    assert [edits.is_edited(ob) for ob in lights[:5]] == [True, True, True, True, False]
+    assert not any(edits.is_edited(ob) for ob in lights[5:])
+    hand = {ob.name: (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
+                      ob.data.energy) for ob in lights[:5]}
 
     assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
-    for name, values in edits.items():
+    for name, values in hand.items():
         ob = baked.objects[name]
         assert (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
                 ob.data.energy) == values
@@ -76,7 +76,7 @@ def test_deleted_light_stays_deleted_until_rebake_all(baked):
 
     assert bpy.ops.indirect_spotlights.rebake_all() == {"FINISHED"}
     fresh = _lights(baked)
-    assert len(fresh) == count and not any(emit.is_protected(ob) for ob in fresh)
+    assert len(fresh) == count and not any(edits.is_protected(ob) for ob in fresh)
     np.testing.assert_allclose(_flux(fresh), total_before, rtol=1e-6)
 
 
@@ -94,7 +94,7 @@ def test_kept_lights_keep_exactly_their_texels_through_rebakes_and_a_reload(addo
     total_before = _flux(_lights(scene))
     for ob in _lights(scene)[3::10]:
         ob.indirect_spotlight.keep = True
-    kept_names = {ob.name for ob in emit.protected_lights(scene)}
+    kept_names = {ob.name for ob in edits.protected_lights(scene)}
     first = bake(bpy.context, settings)
     np.testing.assert_allclose(_flux(_lights(scene)), total_before, rtol=1e-6)
     path = str(tmp_path / "level.blend")
@@ -103,7 +103,7 @@ def test_kept_lights_keep_exactly_their_texels_through_rebakes_and_a_reload(addo
     scene = bpy.context.scene
     second = bake(bpy.context, settings)
     np.testing.assert_allclose(_flux(_lights(scene)), total_before, rtol=1e-6)
-    assert {ob.name for ob in emit.protected_lights(scene)} == kept_names
+    assert {ob.name for ob in edits.protected_lights(scene)} == kept_names
     owned = [report.suns[0]["texels_owned_by_kept_lights"] for report in (first, second)]
     assert owned[0] == owned[1] > 0
 
@@ -120,7 +120,7 @@ def test_intensity_updates_lights_without_a_rebake(baked):
     assert lights[0].data.energy == 123.0
     baked.objects["Sun"].indirect_sun.bounce_intensity = 0.5
     np.testing.assert_allclose([ob.data.energy for ob in lights[1:]], energies[1:], rtol=1e-6)
-    assert not any(emit.is_edited(ob) for ob in lights[1:])
+    assert not any(edits.is_edited(ob) for ob in lights[1:])
     assert settings.last_seconds == last  # no bake ran
     # A re-bake at that intensity carries the texels' flux times the intensity.
     report = bake(bpy.context, settings.to_bake_settings())

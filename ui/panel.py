@@ -18,7 +18,7 @@ import json
 import bpy
 from bpy.props import StringProperty
 
-from ..bake.blender.emit import is_edited, kept_by_partner
+from ..bake.blender.edits import is_edited, kept_by_partner
 from ..bake.core.estimate import range_text
 from ..bake.evaluation.cost import next_resolution_step
 from ..properties import generated_light_of

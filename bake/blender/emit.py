@@ -1,7 +1,7 @@
 """Emit aggregate lights as Blender spot lights in their own collection (bpy).
 
 A re-bake replaces the generated lights the artist left alone. Lights the artist kept or
-changed in anything the bake set (is_edited) stay as they are, and so do the gaps where they
+changed in anything the bake set (edits.py) stay as they are, and so do the gaps where they
 deleted one: the scene keeps a record of every light's *source* (where it was baked from)
 so that the next bake leaves those surfaces to them (see ownership.py). A bake replaces only
 the lights and records of the suns it baked (and of suns that light nothing any more): a
@@ -12,51 +12,21 @@ first existing light changes, so a failed bake changes nothing.
 from __future__ import annotations
 
 import math
-import operator
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..core import light_models, ownership
+from ..core import light_models, light_records, ownership
 from ..core.clustering import AggregateLights
+from .edits import (BAKED, SEEDS, Members, generated_lights, is_protected, protected_of,
+                    record_settings, seeds_of)
 
 COLLECTION_NAME = "Indirect Spotlights"
 SPOT_SIZE_RAD = math.pi  # 180 deg: the hemisphere in front of the surface
 SPOT_BLEND = 1.0
 
-# How far a light may drift from its baked values before it counts as edited by hand.
-_LOCATION_TOLERANCE_M = 1e-4
-_ROTATION_TOLERANCE = 1e-4  # |1 - |q_baked . q||
-_RELATIVE_TOLERANCE = 1e-4  # energy, colour and the other settings (_BAKED)
-
-_BAKED = "baked_settings"
-"""The ID property of a generated light's tag that holds what else the bake set, as read
-back from Blender ({setting: value}, _settings; "collection": the name of the collection it
-went into).
-Lights baked before it was recorded have none: for them only location, rotation, colour and
-power count as edits."""
-
-# Light settings the bake sets or leaves at Blender's defaults: changing one is an edit.
-# show_cone is not one: it only draws the cone in the viewport.
-_OBJECT_SETTINGS = ("hide_render", "hide_viewport", "visible_camera", "visible_diffuse",
-                    "visible_glossy", "visible_transmission", "visible_volume_scatter")
-_LIGHT_SETTINGS = ("type", "use_shadow", "use_custom_distance", "cutoff_distance",
-                   "specular_factor", "diffuse_factor", "transmission_factor", "volume_factor",
-                   "exposure", "normalize", "use_temperature", "use_shadow_jitter",
-                   "shadow_jitter_overblur", "shadow_filter_radius", "shadow_maximum_resolution",
-                   "use_absolute_resolution")
-_TYPE_SETTINGS = {"SPOT": ("spot_size", "spot_blend", "shadow_soft_size", "use_square",
-                           "use_soft_falloff"),
-                  "AREA": ("shape", "size", "size_y", "spread")}
-_MIS = "cycles_mis"  # data.cycles.use_multiple_importance_sampling (_set_cycles_mis)
-_LINKS = ("light_receivers", "light_blockers")
-"""The record's names of the light linking collections of 4.x (Object.light_linking: the
-receiver and the blocker collection; '' for none). The bake leaves both empty: a bounce
-light lights whatever its surface sees, as the sun's bounce does, and a link of the artist's
-(to keep a bounce light off a character, say) is an edit that a re-bake keeps."""
 _FRESH = {"diffuse_factor": 1.0, "transmission_factor": 1.0, "exposure": 0.0,
           "normalize": True, "use_temperature": False, "use_square": False,
           "use_soft_falloff": True,
@@ -154,232 +124,6 @@ class LightBatch:
     a bounce light on a glossy floor."""
 
 
-def is_generated(ob: bpy.types.Object) -> bool:
-    return ob.type == "LIGHT" and ob.indirect_spotlight.generated
-
-
-def generated_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
-    """Every generated light object in the scene."""
-    return [ob for ob in scene.objects if is_generated(ob)]
-
-
-def is_edited(ob: bpy.types.Object, members: _Members | None = None) -> bool:
-    """Whether the artist changed what the bake set on a generated light: moved, rotated,
-    re-coloured or re-powered it, or changed anything else the bake recorded (edited_settings).
-    """
-    tag = ob.indirect_spotlight
-    # matrix_basis follows the transform properties at once (no depsgraph update needed)
-    # and whatever rotation mode the artist switched to.
-    basis = ob.matrix_basis
-    if (basis.to_translation() - Vector(tag.baked_location)).length > _LOCATION_TOLERANCE_M:
-        return True
-    rotation = basis.to_quaternion()
-    if abs(1.0 - abs(rotation.dot(Quaternion(tag.baked_rotation)))) > _ROTATION_TOLERANCE:
-        return True
-    energy, baked = ob.data.energy, tag.baked_energy
-    if abs(energy - baked) > _RELATIVE_TOLERANCE * max(abs(baked), 1e-12):
-        return True
-    if any(abs(a - b) > _RELATIVE_TOLERANCE for a, b in zip(ob.data.color, tag.baked_color)):
-        return True
-    return bool(edited_settings(ob, members))
-
-
-_READERS: dict[tuple, tuple[tuple[str, ...], Callable]] = {}
-
-
-def _read(struct, names: tuple[str, ...]) -> dict:
-    """Of `names`, the values of those this Blender's struct (an object, a light of one
-    type) has. The names present and one attrgetter for them are found once per kind:
-    re-bakes read them for thousands of lights."""
-    kind = (struct.bl_rna.identifier, names)
-    found = _READERS.get(kind)
-    if found is None:
-        present = tuple(name for name in names if name in struct.bl_rna.properties)
-        found = _READERS[kind] = (present, operator.attrgetter(*present) if present
-                                  else lambda _struct: ())
-    present, getter = found
-    values = getter(struct)
-    return dict(zip(present, values if len(present) != 1 else (values,)))
-
-
-def _settings(ob: bpy.types.Object) -> dict:
-    """A light's settings that count as edits besides location, rotation, colour and power
-    (_BAKED), as Blender holds them now (vectors as lists, as ID properties give them back);
-    a setting this Blender lacks is left out."""
-    data = ob.data
-    values = _read(ob, _OBJECT_SETTINGS)
-    values["scale"] = list(ob.scale)
-    values["parent"] = ob.parent.name_full if ob.parent is not None else ""
-    values["name"] = ob.name  # a light the artist named is theirs (issue #36)
-    values["constraints"] = ",".join(constraint.type for constraint in ob.constraints)
-    for name, value in _read(data, _LIGHT_SETTINGS + _TYPE_SETTINGS.get(data.type, ())).items():
-        values[name] = value if isinstance(value, (bool, int, float, str)) else list(value)
-    cycles = getattr(data, "cycles", None)
-    if cycles is not None and hasattr(cycles, "use_multiple_importance_sampling"):
-        values[_MIS] = cycles.use_multiple_importance_sampling
-    links = getattr(ob, "light_linking", None)
-    if links is not None:
-        for name, linked in zip(_LINKS, (links.receiver_collection, links.blocker_collection)):
-            values[name] = linked.name_full if linked is not None else ""
-    return values
-
-
-def _differs(baked, value) -> bool:
-    if value is None or isinstance(value, str):
-        return value != baked
-    if isinstance(value, bool):
-        return bool(baked) != value
-    if isinstance(value, list):
-        return len(value) != len(baked) or any(map(_differs, baked, value))
-    return abs(value - baked) > _RELATIVE_TOLERANCE * max(abs(baked), 1e-12)
-
-
-class _Members:
-    """Whether objects are in collections, for a pass over many lights: each collection's
-    members are read once. (`collection in ob.users_collection` walks every collection of
-    the file, and a name lookup in collection.objects walks its objects: either took about a
-    second for a few thousand lights.) Valid while no light changes collection."""
-
-    def __init__(self):
-        self._found: dict[int, set[int]] = {}
-
-    def __call__(self, ob: bpy.types.Object, collection: bpy.types.Collection) -> bool:
-        key = collection.as_pointer()
-        if key not in self._found:
-            self._found[key] = {member.as_pointer() for member in collection.objects}
-        return ob.as_pointer() in self._found[key]
-
-
-def edited_settings(ob: bpy.types.Object, members: _Members | None = None) -> list[str]:
-    """The settings of a generated light, other than location, rotation, colour and power,
-    that differ from what the bake set (_BAKED): its type, spot size and blend, radius, area
-    shape and size, shadow, custom distance, light factors, scale, parent, name,
-    constraints, visibility, or being moved out of the bake's collection. Only what the bake
-    recorded is compared."""
-    record = ob.indirect_spotlight.get(_BAKED)
-    if record is None:
-        return []
-    baked = record.to_dict()
-    collection = baked.pop("collection", None)
-    if isinstance(collection, str):  # a name: the record holds no pointer (_record_settings)
-        collection = bpy.data.collections.get(collection)
-    current = _settings(ob)
-    changed = [] if baked.items() <= current.items() else [
-        name for name, value in baked.items() if _differs(value, current.get(name))]
-    if collection is not None and not (members(ob, collection) if members is not None
-                                       else collection in ob.users_collection):
-        # One light alone (a panel's draw): its own collections, not the bake collection's
-        # thousands of members.
-        changed.append("collection")
-    return changed
-
-
-def _record_settings(ob: bpy.types.Object, collection: bpy.types.Collection) -> None:
-    """Remember what the bake set beyond location, rotation, colour and power (_BAKED). The
-    collection goes in by name: a pointer from each light to the collection that holds it
-    crashed Blender's depsgraph update at 53,389 lights (bpy 4.5, a Per Texel bake of the
-    Cornell box at 256); a collection renamed since counts as no move."""
-    ob.indirect_spotlight[_BAKED] = {**_settings(ob), "collection": collection.name}
-
-
-def record_visibility(ob: bpy.types.Object) -> None:
-    """Take a generated light's render and viewport visibility as the bake's own (the
-    panel's Show and Hide switch them for all lights: that is no edit of one)."""
-    record = ob.indirect_spotlight.get(_BAKED)
-    if record is not None:
-        for name in ("hide_render", "hide_viewport"):
-            if name in record:
-                record[name] = getattr(ob, name)
-
-
-def is_protected(ob: bpy.types.Object, members: _Members | None = None) -> bool:
-    """Kept by a re-bake: marked "keep" or edited by hand."""
-    return ob.indirect_spotlight.keep or is_edited(ob, members)
-
-
-def _protected(lights: list[bpy.types.Object]) -> list[bpy.types.Object]:
-    """Of the generated lights, the ones a re-bake keeps: protected ones (is_protected) and
-    the partners of protected or deleted ones (_kept_by_partner)."""
-    alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
-    members = _Members()
-    return [ob for ob in lights
-            if is_protected(ob, members) or _kept_by_partner(ob, alive, members)]
-
-
-def _kept_by_partner(ob: bpy.types.Object, alive: dict,
-                     members: _Members | None = None) -> bool:
-    """Whether ob's partner (bake IDs of the scene's generated lights in `alive`) was deleted
-    or is protected. A light and its return light are one cluster's light and share its
-    texels: unpaired, a re-bake after the return light was dimmed baked the cluster again
-    beside it (the return share twice), and a deleted return light came back."""
-    partner = ob.indirect_spotlight.partner_id
-    if not partner:
-        return False
-    other = alive.get(partner)
-    return other is None or is_protected(other, members)
-
-
-def kept_by_partner(ob: bpy.types.Object, scene: bpy.types.Scene, find=None) -> bool:
-    """Whether re-bakes keep this generated light for its partner's sake (_kept_by_partner).
-    find(bake_id) -> the scene's generated light of that ID or None, where the caller has a
-    quicker way than reading every light (the panel: properties.generated_light_of)."""
-    partner = ob.indirect_spotlight.partner_id
-    if not partner:
-        return False
-    if find is not None:
-        other = find(partner)
-        return other is None or is_protected(other)
-    return _kept_by_partner(ob, {light.indirect_spotlight.bake_id: light
-                                 for light in generated_lights(scene)})
-
-
-def protected_lights(scene: bpy.types.Scene) -> list[bpy.types.Object]:
-    return _protected(generated_lights(scene))
-
-
-def previous_sources(scene: bpy.types.Scene,
-                     bounce: int = 1) -> dict[str, ownership.Sources]:
-    """The previous bake's sources of one bounce per sun name. Owned: the light was kept,
-    edited or deleted. A light and its return light share one record (one cluster's
-    texels), listed once."""
-    lights = generated_lights(scene)
-    alive = {ob.indirect_spotlight.bake_id: ob for ob in lights}
-    kept = set(_protected(lights))
-    rows: dict[str, dict] = {}
-    for source in scene.indirect_spotlights.sources:
-        if source.sun is None or source.bounce != bounce:
-            continue
-        ob = alive.get(source.bake_id)
-        owned = ob is None or ob in kept
-        place = (tuple(source.position_m), tuple(source.normal))
-        found = rows.setdefault(source.sun.name, {})
-        seeds_m = _seeds_of(source)
-        if place in found:
-            owned = owned or found[place][-1]
-            seeds_m = seeds_m if len(seeds_m) else found[place][6]
-        found[place] = (*place, source.radius_m, source.area_m2, source.depth_m, source.turn,
-                        seeds_m, owned)
-    return {sun: ownership.Sources(*(np.array([row[i] for row in found.values()])
-                                     for i in range(6)),
-                                   seeds_m=[row[6] for row in found.values()],
-                                   owned=np.array([row[7] for row in found.values()]))
-            for sun, found in rows.items()}
-
-
-_SEEDS = "seeds_m"
-"""The ID property of a source record that holds its texels' positions (m_i x 3 float32,
-flattened), where it has more than one."""
-
-
-def _seeds_of(record) -> np.ndarray:
-    """(m, 3) float32 m, the texel positions a source record holds (none: (0, 3))."""
-    values = record.get(_SEEDS)
-    if values is None:
-        return np.zeros((0, 3), dtype=np.float32)
-    # A copy: a view would read freed memory once the records are cleared (emit).
-    return np.array(values, dtype=np.float32).reshape(-1, 3)
-
-
 def output_collection(scene: bpy.types.Scene) -> bpy.types.Collection:
     """The scene's generated-light collection, made (and linked) if missing."""
     settings = scene.indirect_spotlights
@@ -420,78 +164,84 @@ def _set_cycles_mis(data: bpy.types.Light, use: bool) -> None:
         settings.use_multiple_importance_sampling = use
 
 
-def _apply(ob: bpy.types.Object, sun: bpy.types.Object, position, rotation, power_w: float,
-           color, flux_w, texel_count: int, area_m2: float, reach_m: float, shadow: bool,
-           bounce: int, light_type: str, size_m: float, size_y_m: float | None,
-           returns: bool, diffuse_only: bool, bake_id: int) -> None:
-    """Make `ob` the light of one cluster (every field, so a reused light is fresh).
-
-    light_type 'SPOT' (size_m its radius) or 'AREA' (a square of side size_m, or a rectangle
-    size_m x size_y_m). diffuse_only: what it lights (_reach)."""
-    if ob.data.type != light_type:
-        ob.data.type = light_type
+def _apply(ob: bpy.types.Object, sun: bpy.types.Object, light: light_records.LightRecord,
+           rotation: Quaternion, bake_id: int) -> None:
+    """Make `ob` the light of one cluster (every field, so a reused light is fresh)."""
+    if ob.data.type != light.light_type:
+        ob.data.type = light.light_type
     data = ob.data  # after a type change Blender hands out the new type's struct
-    if light_type == "AREA":
-        data.shape = "SQUARE" if size_y_m is None else "RECTANGLE"
-        data.size = size_m
-        if size_y_m is not None:
-            data.size_y = size_y_m
-        data.spread = math.pi
-    else:
-        data.spot_size = SPOT_SIZE_RAD
-        data.spot_blend = SPOT_BLEND
-        data.show_cone = False
-        # 0 (light_models.geometry): the model is a point a texel off its surface, and its
-        # power and profile are those of a point (docs/light-units.md). A radius of the
-        # cluster's size would soften its shadows as a surface's bounce light is soft, but
-        # the sphere would reach through its own surface and light from behind it; the Area
-        # model is the one whose shadows come from the cluster's extent.
-        data.shadow_soft_size = size_m
-    data.energy = power_w
-    data.color = color
-    data.use_shadow = shadow
-    light_settings, seen = _reach(diffuse_only)
+    _shape(data, light)
+    data.energy = light.power_w
+    data.color = light.color
+    data.use_shadow = light.shadow
+    light_settings, seen = _reach(light.diffuse_only)
     for name, value in (_FRESH | light_settings).items():
         if hasattr(data, name) and getattr(data, name) != value:
             setattr(data, name, value)
     for name, value in seen.items():
         if hasattr(ob, name) and getattr(ob, name) != value:
             setattr(ob, name, value)
-    links = getattr(ob, "light_linking", None)  # empty (_LINKS)
+    links = getattr(ob, "light_linking", None)  # empty (edits._LINKS)
     if links is not None:
         if links.receiver_collection is not None:
             links.receiver_collection = None
         if links.blocker_collection is not None:
             links.blocker_collection = None
-    _set_cycles_mis(data, light_type != "AREA")
+    _set_cycles_mis(data, light.light_type != "AREA")
     # EEVEE cuts every light off at a radius set by its power; bounce lights are many and
     # weak, so they get an explicit reach instead of going silently black.
     data.use_custom_distance = True
-    data.cutoff_distance = reach_m
+    data.cutoff_distance = light.reach_m
     if ob.parent is not None:
         ob.parent = None
-    ob.location = position
+    ob.location = light.position_m
     ob.rotation_mode = "QUATERNION"
     ob.rotation_quaternion = rotation
     ob.scale = (1.0, 1.0, 1.0)
+    _tag(ob, sun, light, bake_id)
+
+
+def _shape(data: bpy.types.Light, light: light_records.LightRecord) -> None:
+    """An area light's shape and size, or a spot's cone and radius."""
+    if light.light_type == "AREA":
+        data.shape = "SQUARE" if light.size_y_m is None else "RECTANGLE"
+        data.size = light.size_m
+        if light.size_y_m is not None:
+            data.size_y = light.size_y_m
+        data.spread = math.pi
+        return
+    data.spot_size = SPOT_SIZE_RAD
+    data.spot_blend = SPOT_BLEND
+    data.show_cone = False
+    # 0 (light_models.geometry): the model is a point a texel off its surface, and its
+    # power and profile are those of a point (docs/light-units.md). A radius of the
+    # cluster's size would soften its shadows as a surface's bounce light is soft, but
+    # the sphere would reach through its own surface and light from behind it; the Area
+    # model is the one whose shadows come from the cluster's extent.
+    data.shadow_soft_size = light.size_m
+
+
+def _tag(ob: bpy.types.Object, sun: bpy.types.Object, light: light_records.LightRecord,
+         bake_id: int) -> None:
+    """The generated light's tag: where it came from, and what the bake set on it."""
     tag = ob.indirect_spotlight
     tag.generated = True
     if tag.keep:  # only where set: its update callback recounts the kept lights
         tag.keep = False
     tag.bake_id = bake_id
     tag.sun = sun
-    tag.flux_w = flux_w
-    tag.texel_count = texel_count
-    tag.area_m2 = area_m2
-    tag.bounce = bounce
-    tag.returns = returns
+    tag.flux_w = light.flux_w
+    tag.texel_count = light.texel_count
+    tag.area_m2 = light.area_m2
+    tag.bounce = light.bounce
+    tag.returns = light.returns
     tag.partner_id = 0
     # What the bake set: a difference later means the artist edited the light. Read back
     # from Blender, which stores these in single precision.
     tag.baked_location = ob.matrix_basis.to_translation()
     tag.baked_rotation = ob.matrix_basis.to_quaternion()
-    tag.baked_energy = data.energy
-    tag.baked_color = data.color
+    tag.baked_energy = ob.data.energy
+    tag.baked_color = ob.data.color
 
 
 def _turned(direction: np.ndarray, edge: np.ndarray) -> Quaternion:
@@ -504,56 +254,18 @@ def _turned(direction: np.ndarray, edge: np.ndarray) -> Quaternion:
 
 
 def _rows(batches: list[LightBatch]) -> list[tuple]:
-    """(_apply arguments without the bake id, source record) for every light with flux."""
-    rows = []
-    for batch in batches:
-        lights = batch.lights
-        flux_power_w, color = light_models.power_and_color(batch.light_model, lights.flux_w)
-        power_w = flux_power_w * batch.intensity
-        _, sizes_m = light_models.geometry(batch.light_model, lights.area_m2, batch.offset_m)
-        light_type = light_models.blender_type(batch.light_model)
-        positions = light_models.emitted_m(batch.light_model, lights.positions_m,
-                                           lights.directions, lights.area_m2, batch.offset_m,
-                                           batch.clearance_m)
-        values = (positions, lights.directions, power_w, color, lights.flux_w, lights.radius_m)
-        if not all(np.all(np.isfinite(v)) for v in values):
-            raise ValueError("refusing to emit lights with NaN or infinite values")
-        shadows = batch.shadows if batch.shadows is not None else np.ones(lights.count, bool)
-        reach_m = np.broadcast_to(np.asarray(batch.reach_m, dtype=np.float64), (lights.count,))
-        edges, sides = batch.edge_directions, batch.area_sides_m
-        shares = (batch.returned_share if batch.returned_share is not None
-                  else np.zeros(lights.count))
-        records = batch.sources if batch.sources is not None else ownership.ClusterSources(
-            np.zeros(lights.count), np.zeros(lights.count),
-            [np.zeros((0, 3), np.float32)] * lights.count)
-        for row in np.flatnonzero(flux_power_w > 0.0):
-            size_m, size_y_m = ((float(sides[row, 0]), float(sides[row, 1]))
-                                if sides is not None else (float(sizes_m[row]), None))
-            seeds_m = records.seeds_m[row]
-            share = float(shares[row])
-            # The return light shares its light's place and record and follows it: emit
-            # pairs the two (partner_id), and a re-bake keeps both or neither.
-            for facing, part, returns in ((1.0, 1.0 - share, False), (-1.0, share, True)):
-                if part <= 0.0:
-                    continue
-                direction = facing * lights.directions[row]
-                if edges is not None:
-                    rotation = _turned(direction, edges[row])
-                else:
-                    rotation = Vector(direction.tolist()).to_track_quat("-Z", "Y")
-                light = (batch.sun, positions[row].tolist(), rotation,
-                         float(power_w[row]) * part, color[row].tolist(),
-                         (lights.flux_w[row] * part).tolist(), int(lights.texel_count[row]),
-                         float(lights.area_m2[row]), float(reach_m[row]), bool(shadows[row]),
-                         batch.bounce, light_type, size_m, size_y_m, returns, batch.diffuse_only)
-                source = (batch.sun, lights.positions_m[row].tolist(),
-                          lights.directions[row].tolist(), float(lights.radius_m[row]),
-                          float(records.depth_m[row]), float(records.turn[row]),
-                          float(lights.area_m2[row]), seeds_m, batch.bounce)
-                rows.append((light, source))
-                # Its texels' positions once per pair (previous_sources reads either record).
-                seeds_m = seeds_m[:0]
-    return rows
+    """(sun, LightRecord, its rotation, SourceRecord) for every light with flux
+    (light_records), all worked out before the scene changes (emit)."""
+    return [(batch.sun, light, _rotation(light), source) for batch in batches
+            for light, source in light_records.light_records(batch)]
+
+
+def _rotation(light: light_records.LightRecord) -> Quaternion:
+    """The turn that points a light's -Z along its direction (and an area light's first
+    side along its edge)."""
+    if light.edge is not None:
+        return _turned(np.array(light.direction), np.array(light.edge))
+    return Vector(light.direction).to_track_quat("-Z", "Y")
 
 
 def _discard(objects: list[bpy.types.Object]) -> None:
@@ -584,10 +296,10 @@ def _replaced_suns(batches: list[LightBatch], every_sun: bool = False):
 def _moved_into(collection: bpy.types.Collection, reused: list[bpy.types.Object]) -> None:
     """Reused lights that are not in the bake's collection (the scene's collection setting
     changed) move into it, out of the one they were baked into."""
-    members = _Members()
+    members = Members()
     for ob in reused:
         if not members(ob, collection):
-            record = ob.indirect_spotlight.get(_BAKED)
+            record = ob.indirect_spotlight.get(BAKED)
             before = record.get("collection") if record is not None else None
             if isinstance(before, str):
                 before = bpy.data.collections.get(before)
@@ -601,7 +313,7 @@ def _kept_of(existing: list[bpy.types.Object], protected: list | None) -> list:
     `protected` (all the scene's, found earlier) among them (a light and its partner share
     a sun, so none of them depends on another sun's lights)."""
     if protected is None:
-        return _protected(existing)
+        return protected_of(existing)
     replaced = set(existing)
     return [ob for ob in protected if ob in replaced]
 
@@ -615,7 +327,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = T
 
     keep_edits : lights the artist kept or edited stay, and so do the records of deleted
         ones; False replaces every generated light of those suns and forgets their records.
-    protected : protected_lights(scene) as the caller found it, still true now (a bake with
+    protected : edits.protected_lights(scene) as the caller found it, still true now (a bake with
         no edit possible since it looked), or None to look now.
     The previous bake's free light objects are reused in name order (deleting and creating
     thousands of IDs costs seconds; updating them costs milliseconds); only the shortfall
@@ -649,21 +361,20 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = T
     # From here on nothing can fail: the scene changes in one go.
     alive = {ob.indirect_spotlight.bake_id for ob in everyone}
     keep_ids = {ob.indirect_spotlight.bake_id for ob in protected}
-    kept_records = [(s.bake_id, s.sun, tuple(s.position_m), tuple(s.normal), s.radius_m,
-                     s.depth_m, s.turn, s.area_m2, _seeds_of(s), s.bounce)
-                    for s in settings.sources
-                    if not replaced(s.sun)
-                    or keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
+    kept_records = [(s.bake_id, s.sun, light_records.SourceRecord(
+        tuple(s.position_m), tuple(s.normal), s.radius_m, s.depth_m, s.turn, s.area_m2,
+        seeds_of(s), s.bounce)) for s in settings.sources
+        if not replaced(s.sun) or keep_edits and (s.bake_id in keep_ids or s.bake_id not in alive)]
     settings.sources.clear()
     for record in kept_records:
         _add_source(settings, *record)
     objects = reused + created
     previous = None
-    for ob, (light, source) in zip(objects, rows):
+    for ob, (sun, light, rotation, source) in zip(objects, rows):
         bake_id = settings.next_bake_id
         settings.next_bake_id += 1
-        _apply(ob, *light, bake_id=bake_id)
-        _add_source(settings, bake_id, *source)
+        _apply(ob, sun, light, rotation, bake_id)
+        _add_source(settings, bake_id, sun, source)
         if (ob.indirect_spotlight.returns and previous is not None
                 and not previous.indirect_spotlight.returns
                 and (previous.location - ob.location).length < 1e-9):
@@ -675,7 +386,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = T
         collection.objects.link(ob)
     _moved_into(collection, objects[:len(reused)])
     for ob in objects:
-        _record_settings(ob, collection)
+        record_settings(ob, collection)
     used = set(reused)
     surplus = [ob for ob in free if ob not in used]
     if surplus:
@@ -684,20 +395,19 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = T
     return objects
 
 
-def _add_source(settings, bake_id, sun, position, normal, radius, depth_m, turn, area_m2,
-                seeds_m, bounce) -> None:
+def _add_source(settings, bake_id: int, sun, source: light_records.SourceRecord) -> None:
     record = settings.sources.add()
     record.bake_id = bake_id
     record.sun = sun
-    record.position_m = position
-    record.normal = normal
-    record.radius_m = radius
-    record.depth_m = depth_m
-    record.turn = turn
-    record.area_m2 = area_m2
-    if len(seeds_m):
-        record[_SEEDS] = np.ascontiguousarray(seeds_m, dtype=np.float32).ravel()
-    record.bounce = bounce
+    record.position_m = source.position_m
+    record.normal = source.normal
+    record.radius_m = source.radius_m
+    record.depth_m = source.depth_m
+    record.turn = source.turn
+    record.area_m2 = source.area_m2
+    if len(source.seeds_m):
+        record[SEEDS] = np.ascontiguousarray(source.seeds_m, dtype=np.float32).ravel()
+    record.bounce = source.bounce
 
 
 def light_intensity(ob: bpy.types.Object, scene: bpy.types.Scene) -> float:
@@ -710,7 +420,7 @@ def light_intensity(ob: bpy.types.Object, scene: bpy.types.Scene) -> float:
 def apply_intensity(scene: bpy.types.Scene) -> int:
     """Re-power the generated lights the artist has not taken over after an intensity change;
     no re-bake needed. Returns how many changed."""
-    changed, members = 0, _Members()
+    changed, members = 0, Members()
     for ob in generated_lights(scene):
         if is_protected(ob, members):
             continue

@@ -32,7 +32,7 @@ import bpy
 
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
-from . import emit, pipeline
+from . import edits, pipeline
 from .capture import SURFACE_TYPES
 
 DRAFT_RESOLUTION = 64
@@ -163,7 +163,7 @@ def what_changed(updates) -> set[str]:
 def level_objects(scene: bpy.types.Scene) -> frozenset[int]:
     """The session_uid of each of the scene's objects but the generated lights: whether an
     object added or removed was the level's (a sun, a wall) or a bounce light."""
-    return frozenset(ob.session_uid for ob in scene.objects if not emit.is_generated(ob))
+    return frozenset(ob.session_uid for ob in scene.objects if not edits.is_generated(ob))
 
 
 def _object_change(ob: bpy.types.Object, update) -> set[str]:

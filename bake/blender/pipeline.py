@@ -26,7 +26,7 @@ from ..core.settings import BakeReport, BakeSettings
 from ..core.solve import Level, SunLights, solve_steps
 from ..core.steps import staged
 from ..core.sun_camera import render_origin
-from . import bounce_capture, capture, emit, view
+from . import bounce_capture, capture, edits, emit, view
 from .render_scene import HeldRenderScene
 from .surfaces import RenderedSurfaces
 
@@ -50,10 +50,10 @@ class Reuse:
     framing : what the sun's view frames (capture.level_framing), per view layer and bake
         volume (where it stands), while the geometry stays as it was.
     previous : per bounce, the sources of the lights as they were before the run's first
-        bake (emit.previous_sources). A re-bake gives each texel to the recorded source
+        bake (edits.previous_sources). A re-bake gives each texel to the recorded source
         nearest it, kept or not, so a bake after a draft would depend on the draft; with
         these, every bake of the run is the re-bake that pressing Bake would have made.
-    protected : the generated lights a re-bake keeps (emit.protected_lights), as the run's
+    protected : the generated lights a re-bake keeps (edits.protected_lights), as the run's
         last look found them: a bake changes none of them, so they hold until the lights
         change (forget_sources).
     render_scene : the temporary scene the sun's view renders in (HeldRenderScene).
@@ -80,9 +80,9 @@ class Reuse:
         return self.surfaces
 
     def previous_sources(self, scene: bpy.types.Scene, bounce_number: int = 1) -> dict:
-        """emit.previous_sources as the run found them (read at its first ask)."""
+        """edits.previous_sources as the run found them (read at its first ask)."""
         if bounce_number not in self.previous:
-            self.previous[bounce_number] = emit.previous_sources(scene, bounce=bounce_number)
+            self.previous[bounce_number] = edits.previous_sources(scene, bounce=bounce_number)
         return self.previous[bounce_number]
 
     def framing_for(self, view_layer: bpy.types.ViewLayer, depsgraph: bpy.types.Depsgraph,
@@ -96,10 +96,10 @@ class Reuse:
         return self.framing[key]
 
     def protected_lights(self, scene: bpy.types.Scene) -> list:
-        """emit.protected_lights as the run last found them (looked up again after
+        """edits.protected_lights as the run last found them (looked up again after
         forget_sources)."""
         if self.protected is None:
-            self.protected = emit.protected_lights(scene)
+            self.protected = edits.protected_lights(scene)
         return self.protected
 
     def forget(self) -> None:
@@ -125,12 +125,12 @@ class Reuse:
 
 
 def _previous_sources(scene: bpy.types.Scene, reuse: Reuse | None, bounce_number: int = 1):
-    return (emit.previous_sources(scene, bounce=bounce_number) if reuse is None
+    return (edits.previous_sources(scene, bounce=bounce_number) if reuse is None
             else reuse.previous_sources(scene, bounce_number))
 
 
 def _protected_lights(scene: bpy.types.Scene, reuse: Reuse | None) -> list:
-    return emit.protected_lights(scene) if reuse is None else reuse.protected_lights(scene)
+    return edits.protected_lights(scene) if reuse is None else reuse.protected_lights(scene)
 
 
 @dataclass

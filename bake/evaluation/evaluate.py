@@ -28,7 +28,7 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from ..blender import capture, emit, exr, render_scene
+from ..blender import capture, edits, emit, exr, render_scene
 from . import metrics, png
 from ..core import clustering, light_models, setting_table
 from ..core.errors import BakeError, BakeInputError
@@ -159,10 +159,10 @@ def evaluation_scene(scene: bpy.types.Scene):
     try:
         temp.name = "IndirectSpotlights evaluate"
         for child in list(temp.collection.children):
-            if any(emit.is_generated(ob) for ob in child.all_objects):
+            if any(edits.is_generated(ob) for ob in child.all_objects):
                 temp.collection.children.unlink(child)
         for ob in list(temp.collection.objects):
-            if emit.is_generated(ob):
+            if edits.is_generated(ob):
                 temp.collection.objects.unlink(ob)
         if emit.generated_lights(temp):
             raise BakeInputError("some generated lights sit inside your own collections: move "
