@@ -27,8 +27,8 @@ import bpy
 import numpy as np
 
 import indirect_spotlights
-from indirect_spotlights.bake.blender import edits, emit, pipeline
-from indirect_spotlights.bake.core import ownership
+from indirect_spotlights.bake.blender import edits, emit
+from indirect_spotlights.bake.core import ownership, scene_decisions
 from indirect_spotlights.bake.core.settings import BakeSettings
 from indirect_spotlights.bake.blender.pipeline import bake
 
@@ -38,7 +38,7 @@ KINDS = (("adaptive", "AREA"), ("adaptive", "SPOT"), ("thesis", "SPOT"))
 
 def _observe(seen: dict) -> None:
     """Wrap the functions whose arguments and results the comparison needs."""
-    rows, claimed, cull = emit._rows, ownership.claimed_texels, pipeline.scene_decisions.cull_texels
+    rows, claimed, cull = emit._rows, ownership.claimed_texels, scene_decisions.cull_texels
 
     def rows_seen(batches):
         seen.setdefault("lights", batches[0].lights)
@@ -55,7 +55,7 @@ def _observe(seen: dict) -> None:
         return result
 
     emit._rows, ownership.claimed_texels = rows_seen, claimed_seen
-    pipeline.scene_decisions.cull_texels = cull_seen
+    scene_decisions.cull_texels = cull_seen
 
 
 def measure(path: str, mode: str, model: str, seen: dict) -> tuple[int, int, float, float]:

@@ -13,7 +13,7 @@ from mathutils import Vector
 
 import builders
 from indirect_spotlights.bake.blender import capture, emit, pipeline
-from indirect_spotlights.bake.core import matching, solve
+from indirect_spotlights.bake.core import matching, prepare, solve
 from indirect_spotlights.bake.core.clustering import drain
 from indirect_spotlights.bake.core.matching import limits_for_level
 from indirect_spotlights.bake.core.errors import BakeError
@@ -157,7 +157,7 @@ def test_millimetre_and_kilometre_scenes_bake_like_each_other(addon, scales, exp
 def test_kilometre_scene_with_fixed_metre_limits_would_bake_a_light_per_texel(addon, monkeypatch):
     """What the scaled limits prevent: the thesis's 1 m in a 2.6 km box at 64 texels."""
     _scaled_cornell(2.0 ** 10)
-    monkeypatch.setattr(pipeline, "limits_for_level", lambda limits, texel, level: limits)
+    monkeypatch.setattr(prepare, "limits_for_level", lambda limits, texel, level: limits)
     report = bake(bpy.context, BakeSettings(mode="thesis", resolution=64))
     assert report.lights == report.texels
 

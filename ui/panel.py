@@ -20,7 +20,7 @@ from bpy.props import StringProperty
 
 from ..bake.blender.edits import is_edited, kept_by_partner
 from ..bake.core.estimate import range_text
-from ..bake.evaluation.cost import next_resolution_step
+from ..bake.core.cost import next_resolution_step
 from ..properties import generated_light_of
 
 EEVEE_VISIBLE_LIGHTS = 4096  # EEVEE Next shows at most this many lights at once (4.2 notes)

@@ -17,11 +17,10 @@ from typing import Callable
 import bpy
 import numpy as np
 
-from ..core import (bounce, clustering, estimate, framing, landing, ownership, reach, refine,
-                    scene_decisions, seen, seen_error, threads)
+from ..core import (bounce, clustering, estimate, framing, landing, ownership, prepare, reach,
+                    refine, seen, seen_error, threads)
 from ..core.decisions import Decision
 from ..core.errors import BakeError, BakeInputError
-from ..core.matching import limits_for_level
 from ..core.settings import BakeReport, BakeSettings
 from ..core.solve import Level, SunLights, solve_steps
 from ..core.steps import staged
@@ -313,20 +312,10 @@ def _sun_steps(inputs: _Inputs, sun: capture.Sun, settings: BakeSettings, keep_e
     """Generator of one sun's bake: capture, claim, cull, solve, batch, further bounces."""
     yield "capture", start
     tick = time.perf_counter()
-    rsm = _capture(inputs, sun, settings)
-    if inputs.framing.volume is not None or inputs.framing.left_out:
-        rsm = rsm.without(inputs.framing.outside(rsm.positions_m, rsm.texel_size_m))
-    coarse = framing.few_texels_decision(rsm.texel_count, settings.resolution, sun.name,
-                                         inputs.framing.farthest)
-    baked.decisions += [coarse.as_dict()] if coarse else []
-    limits = limits_for_level(settings.limits, rsm.texel_size_m, rsm.level_size_m)
-    rsm, claimed = ownership.unclaimed(rsm, inputs.previous.get(sun.name), limits,
-                                       rsm.texel_size_m)
-    if not settings.is_fixed("texels") or settings.drop_outside:
-        rsm, culled = scene_decisions.cull_texels(
-            rsm, inputs.level.corners_m, limits, settings.drop_outside,
-            negligible=not settings.is_fixed("texels"))
-        baked.decisions += [decision.as_dict() for decision in culled]
+    ready = prepare.prepared(_capture(inputs, sun, settings), settings, inputs.framing,
+                             inputs.previous.get(sun.name), inputs.level.corners_m, sun.name)
+    rsm, limits, claimed = ready.rsm, ready.limits, ready.claimed
+    baked.decisions += ready.decisions
     baked.seconds["capture"] += time.perf_counter() - tick
     yield "cluster", start + 0.3 * share
     tick = time.perf_counter()

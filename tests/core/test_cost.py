@@ -1,8 +1,8 @@
-"""The next-step cost estimate (bake/evaluation/cost.py), by hand. No bpy."""
+"""The next-step cost estimate (bake/core/cost.py), by hand. No bpy."""
 
 import pytest
 
-from indirect_spotlights.bake.evaluation.cost import next_resolution_step
+from indirect_spotlights.bake.core.cost import next_resolution_step
 
 
 def test_thesis_mode_quadruples_texels_and_keeps_the_light_count():

@@ -9,7 +9,7 @@ import sys
 import indirect_spotlights
 
 PACKAGE = pathlib.Path(indirect_spotlights.__file__).parent
-PURE = ["bake.evaluation.metrics", "bake.evaluation.png", "bake.evaluation.cost"]
+PURE = ["bake.evaluation.metrics", "bake.evaluation.png"]
 
 PROBE = """
 import importlib, pkgutil, sys
