@@ -48,18 +48,20 @@ def typical(name: str, figures: dict) -> str:
     if not parts:
         return ""
     where = figures.get("scene_labels", {}).get(scene, scene)
-    return (f"Measured in Adaptive mode on the {where} ({figures.get('cpu_cores', '?')} CPU "
+    return (f"measured in Adaptive mode on the {where} ({figures.get('cpu_cores', '?')} CPU "
             f"cores, commit {figures.get('commit', '?')}): " + "; ".join(parts))
 
 
 def items(figures: dict) -> list[tuple[str, str, str]]:
-    """The Preset menu's items; each preset's tooltip: what it does, then its figures."""
-    does = (("DRAFT", "Draft", "Quick look: coarse sampling, loose matching, fewest lights."),
-            ("MEDIUM", "Medium", "Balanced: the method's own matching, a moderate light "
-                                 "count."),
-            ("HIGH", "High", "Final: fine sampling, tight matching, the most faithful bounce "
-                             "light."))
-    return [(name, label, f"{text} {typical(name, figures)}".strip())
+    """The Preset menu's items; each preset's tooltip, one sentence: what it sets, then its
+    figures. High is finer, not better everywhere: on the suite it came out worse than
+    Medium on some levels (README, Accuracy and cost), so it says so."""
+    does = (("DRAFT", "Draft", "Quick look: the sun's view at 128 texels, loose matching"),
+            ("MEDIUM", "Medium", "The default: the sun's view at 256 texels, the method's "
+                                 "own matching"),
+            ("HIGH", "High", "Finer and slower: 512 texels, tight matching, not closer to "
+                             "Cycles on every level"))
+    return [(name, label, "; ".join(part for part in (text, typical(name, figures)) if part))
             for name, label, text in does] + [
         ("CUSTOM", "Custom", "Your own resolution and matching limits")]
 

@@ -53,10 +53,13 @@ def test_tooltips_follow_the_figures_given_and_leave_out_what_is_missing():
                                                           "error": 0.137}}}}}
     descriptions = {name: text for name, _, text in presets.items(figures)}
     assert descriptions["DRAFT"].endswith(
-        "Measured in Adaptive mode on the Cornell box (2 CPU cores, commit abc1234): Game "
+        "; measured in Adaptive mode on the Cornell box (2 CPU cores, commit abc1234): Game "
         "Engine 0.4 s, "
         "1,234 lights, error 14%")
-    assert "Measured" not in descriptions["HIGH"] and descriptions["HIGH"].endswith("light.")
+    assert "measured" not in descriptions["HIGH"]
+    assert descriptions["HIGH"].endswith("not closer to Cycles on every level")
+    for text in descriptions.values():  # one sentence each (issue #37)
+        assert ". " not in text and not text.endswith(".")
     assert presets.items({}) == presets.items(presets.load_figures("/nonexistent.json"))
 
 
