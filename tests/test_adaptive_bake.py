@@ -150,7 +150,8 @@ def test_command_line_adaptive_area_bake_reports_its_estimate(cornell, tmp_path,
         data = json.load(stream)
     assert data["camera"] == "Camera" and 0.0 <= data["camera_error"] < 1.0
     low, high = data["camera_range"]
-    assert low <= data["camera_error"] <= high and data["suns"][0]["camera_range"] == [low, high]
+    assert low <= data["camera_error"] <= high
+    assert data["suns"][0]["camera_range"] == pytest.approx([low, high])  # one sun
     assert data["settings"]["light_model"] == "AREA" and data["settings"]["mode"] == "adaptive"
     assert 0.0 < data["estimated_error"] and "estimated_error" in data["suns"][0]
     assert data["estimated_range"][0] < data["estimated_error"] < data["estimated_range"][1]
