@@ -240,7 +240,7 @@ def test_decisions_show_a_short_line_with_the_full_text_as_tooltip(empty_scene):
     assert lines[0][0].startswith("Bounce 2: simulated where") and lines[0][0].endswith("…")
     assert lines[1][0] == "Color test: fixed limit"
     full = panel.explanation(settings, "decision:0")
-    assert full.startswith("bounce 2: simulated where") and "one light per texel" in full
+    assert full.startswith("Bounce 2: simulated where") and "one light per texel" in full
     properties_stand_in = types.SimpleNamespace(topic="decision:2")
     tooltip = panel.INDIRECT_SPOTLIGHTS_OT_explain.description(bpy.context, properties_stand_in)
     assert tooltip == panel.explanation(settings, "decision:2") and len(tooltip) > 100
@@ -249,6 +249,24 @@ def test_decisions_show_a_short_line_with_the_full_text_as_tooltip(empty_scene):
     suns = [text for text in draw(panel.VIEW3D_PT_indirect_spotlights_results).texts()
             if "lights" in text and ":" in text]
     assert suns[0].endswith(": 12,345 lights, est. error 7–37%") and suns[1] == "Moon: dark, no lights"
+
+
+JARGON = ("numpy", "flux", "negligible", "diagonal", "median", "ray casts", "clustering")
+"""Words a real bake's decisions used in the panel before issue #37, which a level designer
+does not: the panel says them in the designer's words (panel._DESIGNER_WORDS)."""
+
+
+def test_a_real_bake_s_decisions_read_in_the_designer_s_words(empty_scene):
+    settings = _baked_level(empty_scene)
+    lines = draw(panel.VIEW3D_PT_indirect_spotlights_results).explained()
+    decisions = [(line, topic) for line, topic in lines if topic.startswith("decision:")]
+    assert len(decisions) >= 5
+    for line, topic in decisions:
+        tooltip = panel.explanation(settings, topic)
+        assert line[0].isupper() and tooltip[0].isupper(), (line, tooltip)
+        for text in (line, tooltip):
+            assert not any(word in text.lower() for word in JARGON + METHOD_WORDS), text
+    assert any(line.startswith("Light reach: about ") for line, _ in decisions)
 
 
 def _addon_properties():

@@ -14,6 +14,7 @@ line's tooltip (INDIRECT_SPOTLIGHTS_OT_explain), which a click also puts into th
 from __future__ import annotations
 
 import json
+import re
 
 import bpy
 from bpy.props import StringProperty
@@ -53,10 +54,36 @@ ESTIMATE_TEXT = (
     "compares with, and further bounces are not in it")
 
 
+_DESIGNER_WORDS = (
+    # What each decision is about, named for the designer (the heads start with the effect).
+    (r"^texels: dropped ([\d,]+) negligible", r"dim texels: \1 left out, their light kept"),
+    (r"^negligible lights: merged ([\d,]+) of ([\d,]+)",
+     r"weak lights: \1 of \2 merged into a neighbor"),
+    (r"^reach: median ([\d.]+) m \(level diagonal ([\d.]+) m\)",
+     r"light reach: about \1 m (the level is \2 m across)"),
+    (r"^blind lights: ", "lights behind walls: "),
+    (r"^clustering: the adaptive lights", "lights: Adaptive"),
+    (r"^clustering: the thesis clustering", "lights: Clustered"),
+    (r"^light facing its surface: ", "lights facing back: "),
+    # The method's terms in the reasons.
+    (r" \(NumPy, no shadows\)", " (estimated without shadows)"),
+    (r" \(ray casts\)", ""),
+    (r"estimated error against one light per texel", "estimated error"),
+    (r"the thesis clustering's", "Clustered mode's"),
+    (r"\bthe flux of\b", "the light of"), (r"\bflux kept\b", "its light kept"),
+    (r"\bof the flux\b", "of their light"), (r"\bthe flux\b", "the light"),
+    (r"\bflux\b", "light"),
+)
+"""Patterns the panel rewrites a decision's line and reason with, after _PLAIN_WORDS: the
+CLI and the report keep the method's own words (docs/decisions.md)."""
+
+
 def plain(text: str) -> str:
     """A bake's text (a decision, a reason) in the panel's words."""
     for method_word, word in _PLAIN_WORDS:
         text = text.replace(method_word, word)
+    for pattern, word in _DESIGNER_WORDS:
+        text = re.sub(pattern, word, text)
     return text
 
 
@@ -194,7 +221,7 @@ def explanation(settings, topic: str) -> str:
     if kind == "decision":
         lines = decision_lines(settings)
         position = int(index) if index.isdigit() else -1
-        return lines[position][1] if 0 <= position < len(lines) else ""
+        return _capitalized(lines[position][1]) if 0 <= position < len(lines) else ""
     return ""
 
 
