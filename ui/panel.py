@@ -13,6 +13,7 @@ line's tooltip (INDIRECT_SPOTLIGHTS_OT_explain), which a click also puts into th
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 
@@ -78,12 +79,17 @@ _DESIGNER_WORDS = (
 CLI and the report keep the method's own words (docs/decisions.md)."""
 
 
+_DESIGNER_PATTERNS = tuple((re.compile(pattern), word) for pattern, word in _DESIGNER_WORDS)
+
+
+@functools.lru_cache(maxsize=512)
 def plain(text: str) -> str:
-    """A bake's text (a decision, a reason) in the panel's words."""
+    """A bake's text (a decision, a reason) in the panel's words; remembered, since every
+    redraw asks for the same few lines again."""
     for method_word, word in _PLAIN_WORDS:
         text = text.replace(method_word, word)
-    for pattern, word in _DESIGNER_WORDS:
-        text = re.sub(pattern, word, text)
+    for pattern, word in _DESIGNER_PATTERNS:
+        text = pattern.sub(word, text)
     return text
 
 
