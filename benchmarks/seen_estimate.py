@@ -26,6 +26,7 @@ import numpy as np
 from indirect_spotlights.bake.core import bounce, estimate, light_models
 from indirect_spotlights.bake.core.rays import RayCaster
 from indirect_spotlights.bake.core.seen import Seen
+from indirect_spotlights.bake.core.seen_error import stratified_rays  # the product's
 from indirect_spotlights.bake.core.spatial import NEIGHBOURS, CellIndex
 
 GATHER_RAYS = 64
@@ -157,26 +158,6 @@ def grid_texel(positions_m, normals, texel_size_m: float, sun_direction, pixel_i
     facing = np.einsum("ij,ij->i", normals[texel[found]], directions[found]) < 0.0
     texel[found[~(facing & (depth < 0.5 * texel_size_m))]] = -1
     return texel
-
-
-def stratified_rays(normals: np.ndarray, count: int, seed: int) -> np.ndarray:
-    """(m * count, 3) cosine-weighted directions, count per unit normal (m, 3), one in each
-    cell of a k x k grid over the cosine-weighted disk (k = sqrt(count), rounded down; the
-    rest random), each receiver's grid turned by a random angle round its normal."""
-    m = len(normals)
-    k = int(np.sqrt(count))
-    rng = np.random.default_rng(seed)
-    cells = np.arange(k * k)
-    u1 = (np.broadcast_to(cells // k, (m, k * k)) + rng.random((m, k * k))) / k
-    u2 = (np.broadcast_to(cells % k, (m, k * k)) + rng.random((m, k * k))) / k
-    rest = count - k * k
-    u1 = np.concatenate([u1, rng.random((m, rest))], axis=1)
-    u2 = np.concatenate([u2, rng.random((m, rest))], axis=1) + rng.random((m, 1))
-    cos, phi = np.sqrt(u1.ravel()), 2.0 * np.pi * u2.ravel()
-    sin = np.sqrt(1.0 - cos * cos)
-    local = np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=1)
-    return bounce.around(local, np.repeat(np.asarray(normals, dtype=np.float64), count,
-                                           axis=0))
 
 
 def _sun_plane(points_m: np.ndarray, sun_direction) -> np.ndarray:
