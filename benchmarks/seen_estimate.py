@@ -26,6 +26,7 @@ import numpy as np
 from indirect_spotlights.bake.core import bounce, estimate, light_models
 from indirect_spotlights.bake.core.rays import RayCaster
 from indirect_spotlights.bake.core.seen import Seen
+from indirect_spotlights.bake.core import seen_error
 from indirect_spotlights.bake.core.seen_error import stratified_rays  # the product's
 from indirect_spotlights.bake.core.spatial import NEIGHBOURS, CellIndex
 
@@ -132,44 +133,18 @@ def _lit_texel(positions_m, normals, texel_size_m: float, points_m, directions) 
 def grid_texel(positions_m, normals, texel_size_m: float, sun_direction, pixel_index,
                image_shape, points_m, directions) -> np.ndarray:
     """(p,) the sunlit texel whose pixel of the sun's view holds each hit point (p, 3), on
-    the same plane (within half a texel) and facing the ray; -1 where none is.
-
-    The pixel is found exactly: the texels' (column, row) in the rendered image (pixel_index
-    (n,) row-major in image_shape (h, w)) are an affine map of their positions across the
-    sun's view (an orthographic camera), fitted here, and a hit point's own (column, row)
-    rounds to the pixel whose square footprint holds it. A look-up by distance to a texel's
-    centre took in a band round every sunlit patch (a closed nave's truth 18% too bright)."""
-    flat = _sun_plane(positions_m, sun_direction)[:, :2]
-    height, width = image_shape
-    grid = np.stack([pixel_index % width, pixel_index // width], axis=1).astype(np.float64)
-    design = np.column_stack([np.ones(len(grid)), grid])
-    fit, *_ = np.linalg.lstsq(design, flat, rcond=None)  # (3, 2): origin, d/dcolumn, d/drow
-    at = np.linalg.solve(fit[1:].T, (_sun_plane(points_m, sun_direction)[:, :2]
-                                     - fit[0]).T).T
-    column, row = np.rint(at[:, 0]).astype(np.int64), np.rint(at[:, 1]).astype(np.int64)
-    inside = (column >= 0) & (column < width) & (row >= 0) & (row < height)
-    lookup = np.full(height * width, -1, dtype=np.int64)
-    lookup[pixel_index] = np.arange(len(pixel_index))
-    texel = np.full(len(points_m), -1, dtype=np.int64)
-    texel[inside] = lookup[row[inside] * width + column[inside]]
-    found = np.flatnonzero(texel >= 0)
-    apart = points_m[found] - positions_m[texel[found]]
-    depth = np.abs(np.einsum("ij,ij->i", apart, normals[texel[found]]))
-    facing = np.einsum("ij,ij->i", normals[texel[found]], directions[found]) < 0.0
-    texel[found[~(facing & (depth < 0.5 * texel_size_m))]] = -1
-    return texel
+    the same plane (within half a texel) and facing the ray; -1 where none is: the
+    product's look-up (seen_error.grid_texel, without its hit normals)."""
+    texels = seen_error.SunTexels(positions_m, normals, np.zeros(len(positions_m)),
+                                  np.zeros(len(positions_m)), np.asarray(sun_direction),
+                                  pixel_index, tuple(image_shape), texel_size_m)
+    return seen_error.grid_texel(texels, points_m, directions)
 
 
 def _sun_plane(points_m: np.ndarray, sun_direction) -> np.ndarray:
-    """(p, 3) the points' coordinates across the sun's view (the third one 0): texels sit a
-    texel apart there however steep their surface."""
-    d = np.asarray(sun_direction, dtype=np.float64)
-    d = d / np.linalg.norm(d)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(d, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(d, u)
-    return np.stack([points_m @ u, points_m @ v, np.zeros(len(points_m))], axis=1)
+    """(p, 3) the points' coordinates across the sun's view (the third one 0)."""
+    return np.column_stack([seen_error.across_sun(points_m, sun_direction),
+                            np.zeros(len(points_m))])
 
 
 def projected_texel(positions_m, normals, texel_size_m: float, sun_direction, points_m,

@@ -232,11 +232,7 @@ def _bake_steps(context: bpy.types.Context, settings: BakeSettings, keep_edits: 
     camera = _camera_error(baked) if estimate else None
     baked.decisions += _ray_cast_decisions(inputs.level.rays)
     baked.seconds["total"] = time.perf_counter() - started
-    report = _report(inputs, baked, settings, created, estimated)
-    if camera is not None:
-        report.camera_error, report.camera_range = camera.error, list(camera.shown)
-        report.camera = inputs.level.seen.view
-    return report
+    return _report(inputs, baked, settings, created, estimated, camera)
 
 
 def _check_finite(batches: list[emit.LightBatch]) -> None:
@@ -481,7 +477,7 @@ def _ray_cast_decisions(surfaces: RenderedSurfaces) -> list[dict]:
 
 
 def _report(inputs: _Inputs, baked: _Baked, settings: BakeSettings, created: list,
-            estimated_error: float) -> BakeReport:
+            estimated_error: float, camera: seen_error.CameraError | None) -> BakeReport:
     report = BakeReport(
         lights=len(created), texels=baked.texels, flux_texels_w=baked.flux_texels_w.tolist(),
         flux_lights_w=emit.baked_flux_w(inputs.scene, created).tolist(),
@@ -489,6 +485,9 @@ def _report(inputs: _Inputs, baked: _Baked, settings: BakeSettings, created: lis
         blender_version=bpy.app.version_string, kept_lights=len(inputs.protected),
         decisions=baked.decisions, estimated_error=estimated_error,
         estimated_range=list(estimate.shown_range(estimated_error, settings.light_model)))
+    if camera is not None:
+        report.camera_error, report.camera_range = camera.error, list(camera.shown)
+        report.camera = inputs.level.seen.view
     if settings.mode == "adaptive":
         report.decisions.append(refine.budget_decision(report).as_dict())
     return report

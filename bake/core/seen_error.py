@@ -99,9 +99,6 @@ class Emitted:
     lambertian: np.ndarray
     shadows: np.ndarray
 
-    def __len__(self) -> int:
-        return len(self.points_m)
-
 
 def as_emitted(lights, shadows: np.ndarray, light_model: str, texel_size_m: float,
                area=None) -> Emitted:
@@ -144,8 +141,9 @@ def stratified_rays(normals: np.ndarray, count: int, seed: int) -> np.ndarray:
     return bounce.around(local, np.repeat(np.asarray(normals, np.float64), count, axis=0))
 
 
-def _across_sun(points_m: np.ndarray, sun_direction) -> np.ndarray:
-    """(p, 2) the points' coordinates on a plane across the sun's light."""
+def across_sun(points_m: np.ndarray, sun_direction) -> np.ndarray:
+    """(p, 2) the points' coordinates on a plane across the sun's light: texels sit a texel
+    apart there however steep their surface."""
     d = np.asarray(sun_direction, dtype=np.float64)
     d = d / np.linalg.norm(d)
     helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -168,9 +166,9 @@ def grid_texel(texels: SunTexels, points_m: np.ndarray, directions: np.ndarray,
     pixel = texels.pixel_index
     grid = np.stack([pixel % width, pixel // width], axis=1).astype(np.float64)
     design = np.column_stack([np.ones(len(grid)), grid])
-    fit, *_ = np.linalg.lstsq(design, _across_sun(texels.positions_m, texels.sun_direction),
+    fit, *_ = np.linalg.lstsq(design, across_sun(texels.positions_m, texels.sun_direction),
                               rcond=None)  # (3, 2): origin, per column, per row
-    at = np.linalg.solve(fit[1:].T, (_across_sun(points_m, texels.sun_direction) - fit[0]).T).T
+    at = np.linalg.solve(fit[1:].T, (across_sun(points_m, texels.sun_direction) - fit[0]).T).T
     column, row = np.rint(at[:, 0]).astype(np.int64), np.rint(at[:, 1]).astype(np.int64)
     inside = (column >= 0) & (column < width) & (row >= 0) & (row < height)
     lookup = np.full(height * width, -1, dtype=np.int64)
@@ -230,10 +228,9 @@ def gathered_truth(rays: RayCaster, origin_m: np.ndarray, texels: SunTexels, rec
 
 
 def baked_irradiance(lights: Emitted, receivers: Seen, visible, texel_size_m: float,
-                     seed: int | None = None, tail_samples: int = TAIL_SAMPLES) -> np.ndarray:
+                     seed: int | None = None) -> np.ndarray:
     """(m,) W/m² the lights give each receiver, shadowed ones with visibility (visible:
-    landing.visibility_test's test, RSM frame; tail_samples draws for the lights beyond
-    each receiver's TOP_LIGHTS); seed: SEED + 1 unless given."""
+    landing.visibility_test's test, RSM frame); seed: SEED + 1 unless given."""
     seed = SEED + 1 if seed is None else seed
     k, parts = lights.points_m.shape[:2]
     if k == 0 or len(receivers) == 0:
@@ -256,7 +253,7 @@ def baked_irradiance(lights: Emitted, receivers: Seen, visible, texel_size_m: fl
     if len(shadowed) == 0:
         return through
     return through + _visible_part(unshadowed[shadowed], _some(lights, shadowed), receivers,
-                                   visible, texel_size_m, seed, tail_samples)
+                                   visible, texel_size_m, seed)
 
 
 def _some(lights: Emitted, rows: np.ndarray) -> Emitted:
@@ -267,10 +264,10 @@ def _some(lights: Emitted, rows: np.ndarray) -> Emitted:
 
 
 def _visible_part(unshadowed: np.ndarray, lights: Emitted, receivers: Seen, visible,
-                  texel_size_m: float, seed: int, tail_samples: int = TAIL_SAMPLES) -> np.ndarray:
+                  texel_size_m: float, seed: int) -> np.ndarray:
     """(m,) per receiver, the light of lights (s of them) that reaches it past what stands
     between: unshadowed (s, m) W/m². The TOP_LIGHTS that light a receiver most are tested
-    each, the rest by tail_samples draws in proportion to their light; each test's ray
+    each, the rest by TAIL_SAMPLES draws in proportion to their light; each test's ray
     starts at one of its light's points (_drawn_points: an area light's penumbra)."""
     points_m, directions, radius2_m2 = lights.points_m, lights.directions, lights.radius2_m2
     s, m = unshadowed.shape
@@ -281,7 +278,7 @@ def _visible_part(unshadowed: np.ndarray, lights: Emitted, receivers: Seen, visi
     chosen = [head.ravel()]
     weights = [np.take_along_axis(unshadowed, head, axis=0).ravel()]
     if top < s:
-        drawn, share = _tail_draws(unshadowed, head, seed, tail_samples)
+        drawn, share = _tail_draws(unshadowed, head, seed)
         rows.append(np.broadcast_to(np.arange(m), drawn.shape).ravel())
         chosen.append(drawn.ravel())
         weights.append(np.broadcast_to(share, drawn.shape).ravel())
@@ -315,9 +312,8 @@ def _drawn_points(points_m: np.ndarray, directions: np.ndarray, radius2_m2: np.n
     return points_m[np.arange(len(points_m)), chosen]
 
 
-def _tail_draws(unshadowed: np.ndarray, head: np.ndarray, seed: int,
-                draws: int = TAIL_SAMPLES):
-    """(drawn (draws, m) light indices, share (m,) W/m² each draw stands for): per
+def _tail_draws(unshadowed: np.ndarray, head: np.ndarray, seed: int):
+    """(drawn (TAIL_SAMPLES, m) light indices, share (m,) W/m² each draw stands for): per
     receiver, draws among the lights outside head (top, m) in proportion to their light,
     stratified. Every column's running sum, scaled to 0..1 and offset by its column index,
     makes one ascending sequence, so one searchsorted draws for all receivers."""
@@ -327,6 +323,7 @@ def _tail_draws(unshadowed: np.ndarray, head: np.ndarray, seed: int,
     total = tail.sum(axis=0)
     running = np.cumsum(tail, axis=0) / np.maximum(total, 1e-300)
     sequence = (running + np.arange(m)).T.ravel()  # column by column
+    draws = TAIL_SAMPLES
     targets = (np.arange(draws)[:, None]
                + np.random.default_rng(seed).random((draws, m))) / draws
     at = np.searchsorted(sequence, (targets + np.arange(m)).ravel(), side="right")
