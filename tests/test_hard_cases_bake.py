@@ -101,25 +101,38 @@ def test_a_level_20_km_away_bakes_the_lights_of_the_level_at_the_origin_shifted(
                                atol=1e-9)
 
 
-def test_an_adaptive_bake_20_km_away_estimates_and_splits_as_at_the_origin(addon):
-    """Blender casts the adaptive mode's rays (landing receivers, return rays, covered cells)
-    in float32, 2 mm steps at 20 km: they start far enough off their surfaces not to hit
-    them (rays.ray_offset_m). With a 0.1 mm start the far level estimated 35 % error
-    against 6 % at the origin and split into 228 lights against 202. Rounding of the rays
-    still moves a few splits: measured 196 lights, 6.7 %."""
-    figures = []
-    for shift in ((0.0, 0.0, 0.0), (20000.0, -20000.0, 256.0)):
+FLOAT32_STEP_AT_40_KM = 2.0 ** -8  # 3.9 mm between float32 numbers from 32 to 64 km
+
+
+@pytest.mark.parametrize("light_model", ["SPOT", "AREA"])
+def test_an_adaptive_bake_40_km_away_gives_the_lights_of_the_level_at_the_origin(
+        addon, light_model):
+    """The level at 40 km is the level at the origin, shifted (builders.small_level). Before,
+    rays there started 4 float32 steps of world coordinates (16 mm) off their surfaces, and
+    a texel whose position came back from the render origin with its last bit rounded took
+    another sampling key: landing receivers moved and the splits with them (the issue's room
+    40 km out: 347 lights against 310). Issue #35's goal: count within 2%, power within 1e-3,
+    positions within a few float32 steps; measured the same lights to half a step."""
+    shift = np.array([40000.0, -40000.0, 256.0])
+    baked = []
+    for offset in (np.zeros(3), shift):
         bpy.ops.wm.read_homefile(use_empty=True)
         scene = bpy.context.scene
-        builders.small_level(scene, shift)
+        builders.small_level(scene, offset)
         bpy.context.view_layer.update()
         report = bake(bpy.context, BakeSettings(resolution=128, mode="adaptive",
-                                                light_model="AREA"))
-        _assert_sound(report, scene, 256)
-        figures.append((report.lights, report.estimated_error))
-    (near_lights, near_error), (far_lights, far_error) = figures
-    assert abs(far_lights - near_lights) <= 0.05 * near_lights
-    assert far_error == pytest.approx(near_error, abs=0.02)
+                                                light_model=light_model))
+        baked.append((report, _assert_sound(report, scene, 400)))
+    (near_report, near), (far_report, far) = baked
+    assert abs(len(far) - len(near)) <= 0.02 * len(near)
+    far_m = np.array([light["location"] for light in far]) - shift
+    for light in near:
+        distance = np.linalg.norm(far_m - light["location"], axis=1)
+        match = far[int(np.argmin(distance))]
+        assert distance.min() <= 2 * FLOAT32_STEP_AT_40_KM
+        assert match["energy"] == pytest.approx(light["energy"], rel=1e-3)
+        np.testing.assert_allclose(match["aim"], light["aim"], atol=1e-3)
+    assert far_report.estimated_error == pytest.approx(near_report.estimated_error, abs=1e-3)
 
 
 def _scaled_cornell(scale):

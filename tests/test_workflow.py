@@ -46,6 +46,7 @@ def test_hand_edits_and_keep_survive_a_rebake(baked):
     assert not any(edits.is_edited(ob) for ob in lights[5:])
     hand = {ob.name: (tuple(ob.location), tuple(ob.rotation_quaternion), tuple(ob.data.color),
                       ob.data.energy) for ob in lights[:5]}
+    texels_before = baked.indirect_spotlights.last_texels
 
     assert bpy.ops.indirect_spotlights.bake() == {"FINISHED"}
     for name, values in hand.items():
@@ -57,7 +58,8 @@ def test_hand_edits_and_keep_survive_a_rebake(baked):
     # texels are found again from its record).
     after = _lights(baked)
     np.testing.assert_allclose(_flux(after), total_before, rtol=1e-6)
-    assert baked.indirect_spotlights.last_texels < 42418
+    # The kept lights' texels are theirs: the re-bake clusters the others only.
+    assert baked.indirect_spotlights.last_texels < texels_before
 
 
 def test_deleted_light_stays_deleted_until_rebake_all(baked):

@@ -31,7 +31,7 @@ from ..core import bounce, clustering, light_models, ownership
 from ..core.clustering import AggregateLights
 from ..core.errors import BakeError
 from ..core.matching import MatchLimits
-from ..core.rays import facing_rays, ray_offset_m
+from ..core.rays import facing_rays
 from ..core.shadows import shadow_flags
 from ..core.units import spot_power_and_color
 from . import capture, exr, render_scene
@@ -120,7 +120,7 @@ def enclosure(surfaces: RenderedSurfaces, lights: AggregateLights, offset_m: flo
     facing = facing_rays(normals[hit], directions[hit])
     second = bounce.reflected_rays(facing, seed + 1)
     landed_m = locations[hit]
-    again, *_ = surfaces.cast(landed_m + facing * ray_offset_m(landed_m), second, distance_m)
+    again, *_ = surfaces.cast(landed_m + facing * surfaces.offset_m(landed_m), second, distance_m)
     return float(hit.mean()), float(again.mean())
 
 

@@ -139,12 +139,22 @@ class RenderedSurfaces:
 
     def cast(self, origins_m: np.ndarray, directions: np.ndarray,
              distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """cast_from, each ray starting ray_offset_m (of all the origins) along its direction
+        """cast_from, each ray starting offset_m (of all the origins) along its direction
         from origins_m (r, 3) m world space, so that it does not hit the surface it leaves."""
         origins_m = np.asarray(origins_m, dtype=np.float64)
         directions = np.asarray(directions, dtype=np.float64)
-        return self.cast_from(origins_m + directions * ray_offset_m(origins_m), directions,
+        return self.cast_from(origins_m + directions * self.offset_m(origins_m), directions,
                               distance_m)
+
+    def offset_m(self, points_m: np.ndarray) -> float:
+        """ray_offset_m of world points (r, 3) m in the frame the casts are made in: the
+        tree's, relative to origin_m, or world space where scene.ray_cast answers them. A
+        level 40 km out then starts its rays as far off its surfaces as at the origin (4
+        float32 steps of world coordinates there are 16 mm, and moved landing receivers
+        and the adaptive splits after them)."""
+        self.build()
+        points_m = np.asarray(points_m, dtype=np.float64)
+        return ray_offset_m(points_m if self._viewport is not None else points_m - self.origin_m)
 
     def cast_from(self, starts_m: np.ndarray, directions: np.ndarray,
                   distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

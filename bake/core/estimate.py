@@ -85,10 +85,20 @@ arrays (128 kB each at this size, allocated once per call) stay in the CPU's cac
 (benchmarks/adaptive_clustering.py times whole bakes)."""
 
 
+HASH_GRID_M = 2.0 ** -26
+"""position_hash rounds positions to this grid (15 nm): finer than the texels of a
+millimetre model at RSM 1024 lie apart (1 µm), coarser than the rounding of positions shifted
+back from 40 km (7e-12 m), which a key then sees once in 2,000 such coordinates."""
+
+
 def position_hash(positions_m: np.ndarray) -> np.ndarray:
-    """(n,) uint64 pseudo-random key from each position's float64 bits: an order-independent
-    way to pick samples."""
-    bits = np.ascontiguousarray(positions_m, dtype=np.float64).view(np.uint64)
+    """(n,) uint64 pseudo-random key of each position (n, 3) m: an order-independent way to
+    pick samples. Positions are first rounded to HASH_GRID_M, so that a level far from the
+    origin, whose texels come back from the render origin with their last bits rounded
+    (7e-12 m at 40 km), keeps its keys: one texel's key changed moves it in the key
+    order and with it every stratified pick between its two places."""
+    grid = np.round(np.asarray(positions_m, dtype=np.float64) / HASH_GRID_M)
+    bits = np.ascontiguousarray(grid.astype(np.int64)).view(np.uint64)
     with np.errstate(over="ignore"):
         key = (bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)) ^ (bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F))
         key ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
@@ -134,6 +144,11 @@ class Landing:
 def key_order(positions_m: np.ndarray, key: np.ndarray) -> np.ndarray:
     """(n,) int64: the texels (n, 3) m in position_hash `key` (n,) order, positions breaking
     the ties (keys can collide on a regular grid)."""
+    order = np.argsort(key, kind="stable")
+    if not np.any(np.diff(key[order]) == 0):
+        return order
+    # Keys collide (texels that share a position to HASH_GRID_M, or a regular grid's hash
+    # collisions): the positions say which comes first, whatever the texels' order.
     positions_m = np.asarray(positions_m, dtype=np.float64)
     return np.lexsort((positions_m[:, 2], positions_m[:, 1], positions_m[:, 0], key))
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import estimate, returning
-from .rays import RayCaster, facing_rays, ray_offset_m
+from .rays import RayCaster, facing_rays
 
 MAX_RAYS = 16384
 """At most this many rays per set of receivers (about 0.1-0.4 s of ray casts)."""
@@ -23,15 +23,15 @@ MAX_RAYS = 16384
 
 def visibility_test(surfaces: RayCaster, origin_m: np.ndarray):
     """A test (from_m (r, 3), to_m (r, 3)) -> (r,) bool, points relative to origin_m: True
-    where no surface that renders stands between the two points (ray_offset_m short at each
-    end). estimate.Landing.visible."""
+    where no surface that renders stands between the two points (surfaces.offset_m short at
+    each end). estimate.Landing.visible."""
     origin_m = np.asarray(origin_m, dtype=np.float64)
 
     def visible(from_m: np.ndarray, to_m: np.ndarray) -> np.ndarray:
         start = np.asarray(from_m, dtype=np.float64) + origin_m
         offset = np.asarray(to_m, dtype=np.float64) + origin_m - start
         length = np.linalg.norm(offset, axis=1)
-        short_m = ray_offset_m(np.concatenate([start, start + offset]))
+        short_m = surfaces.offset_m(np.concatenate([start, start + offset]))
         clear = np.ones(len(start), dtype=bool)
         rows = np.flatnonzero(length > 2.0 * short_m)
         directions = offset[rows] / length[rows, None]
@@ -62,7 +62,7 @@ def landing_receivers(surfaces: RayCaster, positions_m: np.ndarray,
     order = estimate.key_order(positions_m, key)
     found_m, found_n, found_source = [], [], []
     cast, landed, rays = 0, 0, count
-    lift_m = ray_offset_m(positions_m)
+    lift_m = surfaces.offset_m(positions_m)
     while landed < count and cast < MAX_RAYS:
         rays = min(rays, MAX_RAYS - cast)
         origins, directions, sources = estimate.landing_rays(
@@ -98,7 +98,7 @@ def return_rays(surfaces: RayCaster, positions_m: np.ndarray, normals: np.ndarra
     key = estimate.position_hash(positions_m - origin_m)
     origins, directions, sources = estimate.landing_rays(
         positions_m, normals, np.asarray(flux_w, dtype=np.float64).sum(axis=1), key, count,
-        seed, lift_m=ray_offset_m(positions_m))
+        seed, lift_m=surfaces.offset_m(positions_m))
     hit, locations, hit_normals = surfaces.cast(origins, directions, distance_m)
     facing = facing_rays(hit_normals, directions)
     return returning.ReturnRays(sources, hit, np.where(hit[:, None], locations - origin_m, 0.0),

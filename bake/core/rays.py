@@ -13,7 +13,13 @@ class RayCaster(Protocol):
 
     def cast(self, origins_m: np.ndarray, directions: np.ndarray,
              distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """cast_from, each ray starting ray_offset_m along its direction from origins_m."""
+        """cast_from, each ray starting offset_m(origins_m) along its direction from
+        origins_m."""
+
+    def offset_m(self, points_m: np.ndarray) -> float:
+        """How far (m) rays from these world-space points (r, 3) start off them: ray_offset_m
+        of the points in the frame the casts are made in, so that the same level gives the
+        same rays wherever it stands in the world."""
 
     def cast_from(self, starts_m: np.ndarray, directions: np.ndarray,
                   distance_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -254,3 +254,24 @@ def test_smoothing_matches_a_texel_by_texel_reference():
                     total += flux[j]
                     count += 1
         np.testing.assert_allclose(got[k], total / count, rtol=1e-5)
+
+
+def test_sampling_keys_survive_the_round_trip_from_40_km():
+    """Texels rendered near the origin come back shifted by the render origin; shifted back,
+    coordinates near zero lose their last bits (the level 40 km out). The keys that order the
+    stratified samples must not see that, and must still tell texels a micrometre apart."""
+    from indirect_spotlights.bake.core.estimate import position_hash
+
+    rng = np.random.default_rng(3)
+    local = rng.uniform(-3.0, 3.0, (2000, 3)).astype(np.float32).astype(np.float64)
+    # Rendered positions are float32; a wall at x = 0 comes back a few ulps off zero.
+    local[:100, 0] = rng.uniform(-2e-5, 2e-5, 100).astype(np.float32)
+    origin = np.array([40000.0, -40000.0, 0.0])
+    back = (local + origin) - origin
+    changed = np.any(back != local, axis=1)
+    assert changed.sum() > 50  # the round trip rounded these
+    bits = np.ascontiguousarray(local).view(np.uint64)
+    assert np.any(np.ascontiguousarray(back).view(np.uint64) != bits)
+    np.testing.assert_array_equal(position_hash(back), position_hash(local))
+    apart = local + np.array([1e-6, 0.0, 0.0])
+    assert not np.any(position_hash(apart) == position_hash(local))
