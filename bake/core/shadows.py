@@ -27,8 +27,9 @@ AIM_CHUNK = 256
 SEED = 5
 """The rays' seed: the same level gets the same shadows."""
 RECEIVER_RAYS = 16
-"""Rays each light casts to the receivers its light would reach (where the bounce lands,
-where the camera looks): the RECEIVER_TOP it would light most, the rest drawn by how much."""
+"""Rays each light casts to each group of receivers its light would reach (where the bounce
+lands; where the camera looks): the RECEIVER_TOP it would light most, the rest drawn by how
+much."""
 RECEIVER_TOP = 4
 HIDDEN_SHARE = 0.02
 """A light whose rays say that more than this share of its light at the receivers would
@@ -37,13 +38,14 @@ reach them through a surface gets its shadow."""
 
 def shadow_flags(mode: str, rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarray,
                  reach_m, boxes_m: np.ndarray | None = None,
-                 receivers: tuple[np.ndarray, np.ndarray] | None = None,
+                 receivers: list | None = None,
                  rectangles: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(k,) bool, the lights that cast shadows under mode ON, OFF or AUTO (occluded_lights).
     emitted_m : (k, 3) m world space, where each light is emitted; directions : (k, 3) unit;
     reach_m : each light's reach, (k,) m or one for all; boxes_m : (o, 2, 3) m, the level's
-    objects' bounds (lowest, highest corner), which the rays also aim at; receivers :
-    (positions (m, 3) m world space, unit normals (m, 3)), points whose light matters;
+    objects' bounds (lowest, highest corner), which the rays also aim at; receivers : groups
+    of points whose light matters, each (positions (m, 3) m world space, unit normals
+    (m, 3)), judged apart (_receivers_behind);
     rectangles : area lights' (edges (k, 3) unit, sides (k, 2) m), whose corners emit too."""
     if mode != "AUTO":
         return np.full(len(emitted_m), mode == "ON")
@@ -53,7 +55,7 @@ def shadow_flags(mode: str, rays: RayCaster, emitted_m: np.ndarray, directions: 
 
 def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarray, reach_m,
                     boxes_m: np.ndarray | None = None, seed: int = SEED,
-                    receivers: tuple[np.ndarray, np.ndarray] | None = None,
+                    receivers: list | None = None,
                     rectangles: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(k,) bool: lights whose light, without a shadow, would pass through a surface.
 
@@ -66,9 +68,12 @@ def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarr
     each of the TARGETS objects in front of it that look largest from it (a building far
     off is a small part of a light's sky, and random rays miss it, while the light it would
     pass into the building adds up over every light outside); then the rest of
-    RAYS_PER_LIGHT distributed as its light. Given receivers, a light whose light would
-    reach one of them through a surface also needs its shadow (_receivers_behind): what a
-    light lights decides, not only where its random rays go."""
+    RAYS_PER_LIGHT distributed as its light. Given groups of receivers, a light whose light
+    would reach one of a group through a surface also needs its shadow (_receivers_behind):
+    what a light lights decides, not only where its random rays go. Each group gets rays of
+    its own: where the camera looks inside a shed, the few points there carried a small share
+    of an outside light's light among the landing receivers on the open ground, and its 12
+    drawn rays could all miss them (a test's shed lit inside by one such light)."""
     k = len(emitted_m)
     needs = np.zeros(k, dtype=bool)
     reach = np.broadcast_to(np.asarray(reach_m, dtype=np.float64), (k,))
@@ -89,10 +94,12 @@ def occluded_lights(rays: RayCaster, emitted_m: np.ndarray, directions: np.ndarr
         start_m, towards_, owner_ = start_m[keep], towards_[keep], owner_[keep]
         through = _passes_through(rays, start_m, towards_, reach[owner_], offset_m)
         needs[owner_[through]] = True
-    if receivers is not None and len(receivers[0]) and k:
-        from_m, owner = _emitting_points(emitted_m, directions, rectangles)
-        behind = _receivers_behind(rays, from_m, directions[owner], reach[owner], receivers,
-                                   ~needs[owner], seed + 1, offset_m)
+    from_m, owner = _emitting_points(emitted_m, directions, rectangles)
+    for number, group in enumerate(receivers or ()):
+        if len(group[0]) == 0 or k == 0:
+            continue
+        behind = _receivers_behind(rays, from_m, directions[owner], reach[owner], group,
+                                   ~needs[owner], seed + 1 + number, offset_m)
         needs[owner[behind]] = True
     return needs
 

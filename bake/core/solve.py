@@ -175,19 +175,18 @@ def _shadow_flags(solved: SunLights, rsm, settings: BakeSettings, level: Level,
                                 level.reach_m, level.boxes_m, receivers, rectangles)
 
 
-def _shadow_receivers(rsm, level: Level, steering) -> tuple[np.ndarray, np.ndarray]:
-    """(positions (m, 3) m world space, normals (m, 3)): where the bounce light lands and
-    where the camera looks, the points Automatic shadows judge each light's light at."""
+def _shadow_receivers(rsm, level: Level, steering) -> list:
+    """Groups of (positions (m, 3) m world space, normals (m, 3)): where the bounce light
+    lands, and where the camera looks, the points Automatic shadows judge each light's light
+    at, each group apart."""
     if steering is None:
         steering = landing.landing_receivers(
             level.rays, rsm.positions_m, rsm.normals, rsm.flux_w, rsm.origin_m,
             estimate.RECEIVERS, estimate.LANDING_SEED, level.reach_m)
-    points = [steering.positions_m + rsm.origin_m]
-    normals = [steering.normals]
+    groups = [(steering.positions_m + rsm.origin_m, steering.normals)]
     if level.seen is not None:
-        points.append(level.seen.positions_m)
-        normals.append(level.seen.normals)
-    return np.concatenate(points), np.concatenate(normals)
+        groups.append((level.seen.positions_m, level.seen.normals))
+    return groups
 
 
 def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: MatchLimits,

@@ -18,8 +18,11 @@ class Rectangles:
 
     def cast(self, origins_m, directions, distance_m):
         origins_m = np.asarray(origins_m, float)
-        return self.cast_from(origins_m + directions * ray_offset_m(origins_m), directions,
+        return self.cast_from(origins_m + directions * self.offset_m(origins_m), directions,
                               distance_m)
+
+    def offset_m(self, points_m):
+        return ray_offset_m(points_m)
 
     def cast_from(self, starts_m, directions, distance_m):
         starts_m = np.asarray(starts_m, float).reshape(-1, 3)
@@ -134,7 +137,7 @@ def test_the_back_of_a_single_sided_plane_counts_like_any_surface_behind_the_fir
 def _with_receivers(rectangles, at, direction, points, normals, rectangle=None):
     level = Rectangles(rectangles)
     return shadows.occluded_lights(level, np.array([at], float), direction, 100.0,
-                                   receivers=(np.array(points, float), np.array(normals, float)),
+                                   receivers=[(np.array(points, float), np.array(normals, float))],
                                    rectangles=rectangle)[0]
 
 
