@@ -77,7 +77,7 @@ def main(argv):
         rsm = capture_rsm(os.path.join(REPO, "out", "suite", f"{name}.blend"), args.resolution)
         p = rsm.positions_m - rsm.origin_m
         n, f, a, t = rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m
-        budget = refine.default_budget(rsm.texel_count)
+        budget = refine.default_budget(rsm.texel_count, rsm.resolution)
         limits = limits_for_level(MatchLimits(), t, rsm.level_size_m)
         print(f"\n{name}: {rsm.texel_count} texels, texel {t:.3f} m, budget {budget} lights")
 

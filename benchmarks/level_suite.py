@@ -43,7 +43,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import indirect_spotlights  # noqa: E402
 from indirect_spotlights.bake.blender import pipeline  # noqa: E402
-from indirect_spotlights.bake.core import estimate, landing  # noqa: E402
+from indirect_spotlights.bake.core import estimate, landing, ownership  # noqa: E402
 from indirect_spotlights.bake.core import visibility  # noqa: E402
 from indirect_spotlights.bake.core.settings import BakeSettings  # noqa: E402
 from indirect_spotlights.bake.evaluation import evaluate as ev  # noqa: E402
@@ -147,8 +147,8 @@ def run_scene(name: str, args, rows: list[dict]) -> None:
             truth = ev.render_truth(temp, layer.name, suns, settings, directory)
             print(f"{name}: truth in {time.perf_counter() - tick:.1f} s, noise "
                   f"{truth.noise.block_relative_l1:.1%}", flush=True)
-            for method in args.methods:
-                bake = BakeSettings(resolution=args.resolution, **METHODS[method],
+            for resolution, method in ((r, m) for r in args.resolutions for m in args.methods):
+                bake = BakeSettings(resolution=resolution, **METHODS[method],
                                     fixed_effects=frozenset(FIXED.get(method, ())))
                 sight: list[dict] = []
                 with measured_sight(sight):
@@ -202,7 +202,8 @@ def row_of(name: str, method: str, result: ev.BakeEvaluation, truth: ev.Truth,
 
 
 def print_row(row: dict) -> None:
-    print(f"  {row['scene']:9s} {row['method']:7s} {row['lights']:6d} lights "
+    print(f"  {row['scene']:9s} {row['method']:7s} RSM {row['resolution']:4d} "
+          f"{row['lights']:6d} lights "
           f"({row['lights'] / max(row['texels'], 1):.1%} of {row['texels']}), error "
           f"{row['error']:.1%}, energy {row['energy']:.3f}, blind {row['blind_area_share']:.1%}"
           f", median seen {row['median_visible_share']:.2f}, landed seen "
@@ -215,16 +216,34 @@ def print_row(row: dict) -> None:
 
 def table(rows: list[dict], command: str) -> str:
     lines = [f"`{command}`", "",
-             "| scene | method | error | energy | lights (share of texels) | blind | median "
-             "seen | landed seen | truth noise |", "|---|---|---|---|---|---|---|---|---|"]
+             "| scene | method | RSM | error | energy | lights (share of texels) | blind | "
+             "median seen | landed seen | truth noise |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
         lines.append(
-            f"| {row['scene']} | {LABELS[row['method']]} | {row['error']:.1%} | "
+            f"| {row['scene']} | {LABELS[row['method']]} | {row['resolution']} | "
+            f"{row['error']:.1%} | "
             f"{row['energy']:.3f} | {row['lights']:,} ({row['lights'] / max(row['texels'], 1):.2%}"
             f" of {row['texels']:,}) | {row['blind_area_share']:.1%} | "
             f"{row['median_visible_share']:.2f} | {row['landed_seen_share']:.1%} | "
             f"{row['truth_noise']:.1%} |")
     return "\n".join(lines) + "\n"
+
+
+def salted(salt: int) -> None:
+    """Every caller's estimate.position_hash mixes `salt` into its keys from now on."""
+    original = estimate.position_hash
+    mix = np.uint64((salt * 0x9E3779B97F4A7C15) % 2 ** 64)
+
+    def position_hash(positions_m):
+        key = original(positions_m) ^ mix
+        with np.errstate(over="ignore"):
+            key *= np.uint64(0xBF58476D1CE4E5B9)
+            key ^= key >> np.uint64(31)
+        return key
+
+    estimate.position_hash = position_hash
+    ownership.position_hash = position_hash
 
 
 def list_argument(text: str) -> list[str]:
@@ -238,6 +257,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--scenes", type=list_argument, default=list(SCENES))
     parser.add_argument("--methods", type=list_argument, default=list(DEFAULT_METHODS))
     parser.add_argument("--resolution", type=int, default=128, help="RSM resolution")
+    parser.add_argument("--resolutions", type=list_argument, default=None,
+                        help="several RSM resolutions against one truth per scene (the "
+                             "pictures are the last one's)")
     parser.add_argument("--size", type=int, default=64, help="camera image pixels (long side)")
     parser.add_argument("--samples", type=int, default=1024, help="ground truth samples")
     parser.add_argument("--light-samples", type=int, default=128)
@@ -252,8 +274,17 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--receivers", type=int, default=estimate.RECEIVERS,
                         help="landing receivers that steer the adaptive splits (an experiment: "
                              f"the bake's are {estimate.RECEIVERS})")
+    parser.add_argument("--hash-salt", type=int, default=0,
+                        help="an experiment: mix this into every texel's sampling key "
+                             "(estimate.position_hash), another equally valid draw of the "
+                             "bake's receivers and samples, to see how far a table row "
+                             "moves with the draw alone")
     args = parser.parse_args(argv)
+    args.resolutions = ([int(value) for value in args.resolutions] if args.resolutions
+                        else [args.resolution])
     estimate.RECEIVERS = args.receivers
+    if args.hash_salt:
+        salted(args.hash_salt)
     unknown = (set(args.scenes) - set(SCENES)) | (set(args.methods) - set(METHODS))
     if unknown:
         parser.error(f"unknown scene or method {', '.join(sorted(unknown))}")
@@ -264,11 +295,13 @@ def main(argv: list[str]) -> int:
     if args.append and os.path.isfile(path):
         with open(path, encoding="utf-8") as stream:
             rows = [row for row in json.load(stream)["rows"]
-                    if row["scene"] not in args.scenes or row["method"] not in args.methods]
+                    if row["scene"] not in args.scenes or row["method"] not in args.methods
+                    or row["resolution"] not in args.resolutions]
     command = "benchmarks/level_suite.py " + " ".join(argv)
     for name in args.scenes:
         run_scene(name, args, rows)
-        rows.sort(key=lambda row: (SCENES.index(row["scene"]), list(METHODS).index(row["method"])))
+        rows.sort(key=lambda row: (SCENES.index(row["scene"]), row["resolution"],
+                                   list(METHODS).index(row["method"])))
         with open(path, "w", encoding="utf-8") as stream:
             json.dump({"blender_version": bpy.app.version_string, "command": command,
                        "rows": rows}, stream, indent=1)

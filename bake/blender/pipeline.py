@@ -22,7 +22,7 @@ from ..core import (bounce, clustering, estimate, framing, landing, ownership, p
 from ..core.decisions import Decision
 from ..core.errors import BakeError, BakeInputError
 from ..core.settings import BakeReport, BakeSettings
-from ..core.solve import Level, SunLights, solve_steps
+from ..core.solve import Level, SunLights, coarse_grid, solve_steps
 from ..core.steps import staged
 from ..core.sun_camera import render_origin
 from . import bounce_capture, capture, edits, emit, view
@@ -439,7 +439,7 @@ def _estimated_error(level: Level, baked: _Baked, light_model: str) -> float:
                 estimate.HELD_OUT_RECEIVERS, estimate.HELD_OUT_SEED, level.reach_m)
             estimated = refine.estimated_error(
                 lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
-                rsm.texel_size_m, light_model, held_out, area)
+                rsm.texel_size_m, light_model, held_out, area, grid=coarse_grid(rsm))
         baked.sun_figures[figure].update(
             estimated_error=estimated,
             estimated_range=list(estimate.shown_range(estimated, light_model)))

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .clustering import AggregateLights, aggregate
+from .spatial import NEIGHBOURS, CellIndex
 
 REACH_FRACTIONS = (0.01, 0.003, 0.001, 0.0003, 0.0001)
 """Candidate fractions of the local light level below which a light need not reach a
@@ -204,13 +205,43 @@ def light_reach(lights: AggregateLights, texels_m: np.ndarray, texel_normals: np
     return Reach(whole, 0.0, 0.0, receivers)
 
 
-def _neighbours(lights: AggregateLights, rows: slice, distance_limit_m: float,
-                direction_limit: float) -> np.ndarray:
-    """(r, k) bool: lights within distance_limit_m of each light in rows whose direction is
-    within the direction limit (1 - d_i . d_j < direction_limit), itself included."""
-    offset = lights.positions_m[rows, None, :] - lights.positions_m[None, :, :]
-    near = np.einsum("ijk,ijk->ij", offset, offset) < distance_limit_m ** 2
-    return near & (1.0 - lights.directions[rows] @ lights.directions.T < direction_limit)
+_PAIR_ROWS = 4096
+"""Lights queried at once for their neighbours (_neighbour_pairs): bounds the pairs held."""
+
+
+def _neighbour_pairs(lights: AggregateLights, distance_limit_m: float,
+                     direction_limit: float):
+    """Generator of (rows (p,), columns (p,), squared distances (p,) m²): every pair of
+    lights within distance_limit_m of each other whose directions are within the direction
+    limit (1 - d_i . d_j < direction_limit), each light with itself included, found in the
+    cells of a spatial.CellIndex of the lights (edge: the distance limit), _PAIR_ROWS rows
+    at a time. Work grows with the pairs, not with k²: a bake of 700,000 texels had 9,800
+    negligible lights, and a light-by-light scan of all of them took 9 s."""
+    positions, directions = lights.positions_m, lights.directions
+    cell = distance_limit_m if distance_limit_m > 0.0 else 1.0
+    index = CellIndex(positions, cell)
+    for start in range(0, lights.count, _PAIR_ROWS):
+        queries = positions[start:start + _PAIR_ROWS]
+        for offset in NEIGHBOURS:
+            rows, found = index.pairs_near(queries, offset)
+            columns = index.order[found]
+            rows = rows + start
+            offset_m = positions[rows] - positions[columns]
+            distance2 = np.einsum("ij,ij->i", offset_m, offset_m)
+            keep = ((distance2 < distance_limit_m ** 2)
+                    & (1.0 - np.einsum("ij,ij->i", directions[rows], directions[columns])
+                       < direction_limit))
+            yield rows[keep], columns[keep], distance2[keep]
+
+
+def _neighbour_sums(lights: AggregateLights, distance_limit_m: float, direction_limit: float,
+                    weights: np.ndarray) -> np.ndarray:
+    """(k,) per light, the sum of weights (k,) over its neighbours (_neighbour_pairs), its
+    own included."""
+    total = np.zeros(lights.count)
+    for rows, columns, _ in _neighbour_pairs(lights, distance_limit_m, direction_limit):
+        total += np.bincount(rows, weights=weights[columns], minlength=lights.count)
+    return total
 
 
 def negligible_lights(lights: AggregateLights, distance_limit_m: float, direction_limit: float,
@@ -223,21 +254,10 @@ def negligible_lights(lights: AggregateLights, distance_limit_m: float, directio
     if k < 2:
         return np.zeros(k, dtype=bool)
     flux = _mean_channel(lights.flux_w)
-    rows = slice(0, k)
-    # k is at most a few thousand where this runs on clusters; chunked for per-texel bakes.
-    chunk = max(1, 4_000_000 // k)
-    candidate = np.zeros(k, dtype=bool)
-    for start in range(0, k, chunk):
-        rows = slice(start, start + chunk)
-        neighbours = _neighbours(lights, rows, distance_limit_m, direction_limit) @ flux
-        candidate[rows] = flux[rows] < share * (neighbours - flux[rows])
-    negligible = np.zeros(k, dtype=bool)
-    strong = flux * ~candidate
-    for start in range(0, k, chunk):
-        rows = slice(start, start + chunk)
-        kept_near = _neighbours(lights, rows, distance_limit_m, direction_limit) @ strong
-        negligible[rows] = candidate[rows] & (kept_near > 0.0)
-    return negligible
+    near = _neighbour_sums(lights, distance_limit_m, direction_limit, flux)
+    candidate = flux < share * (near - flux)
+    kept_near = _neighbour_sums(lights, distance_limit_m, direction_limit, flux * ~candidate)
+    return candidate & (kept_near > 0.0)
 
 
 def merge_lights(lights: AggregateLights, merge: np.ndarray, distance_limit_m: float,
@@ -245,18 +265,25 @@ def merge_lights(lights: AggregateLights, merge: np.ndarray, distance_limit_m: f
                  flux_w: np.ndarray, area_m2: np.ndarray) -> AggregateLights:
     """The lights without those flagged in merge (k,) bool (negligible_lights): each one's
     texels join its nearest remaining neighbour (within distance_limit_m, facing within
-    direction_limit). Flux is conserved exactly. Texel arrays as in clustering.cluster();
-    the lights' labels index them."""
+    direction_limit; of equal distances the lowest index). Flux is conserved exactly. Texel
+    arrays as in clustering.cluster(); the lights' labels index them."""
     merge = np.asarray(merge, dtype=bool)
     if not merge.any() or merge.all():
         return lights
     target = np.arange(lights.count)
-    for light in np.flatnonzero(merge):
-        row = slice(light, light + 1)
-        near = _neighbours(lights, row, distance_limit_m, direction_limit)[0] & ~merge
-        offset = lights.positions_m - lights.positions_m[light]
-        distance2 = np.where(near, np.einsum("ij,ij->i", offset, offset), np.inf)
-        target[light] = int(np.argmin(distance2))  # negligible_lights ensured one is near
+    best = np.full(lights.count, np.inf)
+    for rows, columns, distance2 in _neighbour_pairs(lights, distance_limit_m,
+                                                     direction_limit):
+        wanted = merge[rows] & ~merge[columns]
+        rows, columns, distance2 = rows[wanted], columns[wanted], distance2[wanted]
+        # Per row its nearest column, ties to the lowest index, then against earlier chunks.
+        order = np.lexsort((columns, distance2, rows))
+        first = order[np.flatnonzero(np.diff(rows[order], prepend=-1))]
+        better = (distance2[first] < best[rows[first]]) | (
+            (distance2[first] == best[rows[first]]) & (columns[first] < target[rows[first]]))
+        chosen = first[better]
+        best[rows[chosen]], target[rows[chosen]] = distance2[chosen], columns[chosen]
+    # negligible_lights ensured each merged light has a kept neighbour.
     kept = np.flatnonzero(~merge)
     remap = np.full(lights.count, -1, dtype=np.int64)
     remap[kept] = np.arange(len(kept))

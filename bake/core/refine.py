@@ -24,6 +24,7 @@ from .area_lights import area_placement
 from .clustering import AggregateLights
 from .decisions import Decision
 from .grid_clustering import facing
+from .rsm import COARSE_RESOLUTION
 
 INITIAL_CLUSTERS = 6
 """Clusters an adaptive run starts from: one per dominant normal axis and sign."""
@@ -33,7 +34,13 @@ SPLIT_SHARE = 0.25
 rounds, so the budget goes where the error still is."""
 
 DEFAULT_BUDGET_SHARE = 0.02
-"""Without a light budget, the adaptive mode spends 2% of the texel count."""
+"""Without a light budget, the adaptive mode spends 2% of the texels a capture of
+BUDGET_RESOLUTION texels would have (default_budget)."""
+
+BUDGET_RESOLUTION = COARSE_RESOLUTION
+"""The capture size whose texels set the default budget: a finer capture of the same level
+gets as many lights, placed from finer texels (issue #35: 2% of the texels made 5,930 lights
+of an open courtyard at RSM 1024, over EEVEE's 4,096), and a coarser one 2% of its own."""
 
 OUTSIDE_WEIGHT = 1.0
 """An area light's split priority is its estimated error times 1 + this x the share of its
@@ -49,8 +56,13 @@ _DIFFERENCE_ELEMENTS = 20_000_000
 large budget steers with fewer receivers."""
 
 
-def default_budget(texel_count: int) -> int:
-    return max(1, int(np.ceil(DEFAULT_BUDGET_SHARE * texel_count)))
+def default_budget(texel_count: int, resolution: int) -> int:
+    """Lights an adaptive bake spends without a budget set: DEFAULT_BUDGET_SHARE of the lit
+    texels of a capture at `resolution` (the longer side, texels), scaled to what a capture
+    at BUDGET_RESOLUTION holds of the same frame where it is finer. At most 1,311 lights a
+    sun (a 256 x 256 capture lit all over)."""
+    scale = min(1.0, (BUDGET_RESOLUTION / max(int(resolution), 1)) ** 2)
+    return max(1, int(np.ceil(DEFAULT_BUDGET_SHARE * texel_count * scale)))
 
 
 class _Texels:
@@ -197,26 +209,50 @@ def _initial_labels(normals: np.ndarray, budget: int) -> np.ndarray:
     return labels.astype(np.int64)
 
 
-def _split(texels: _Texels, group: np.ndarray) -> np.ndarray | None:
-    """Boolean (len(group),) side of each texel (True leaves), or None if it cannot split.
+def _split(texels: _Texels, group: np.ndarray):
+    """(side, plane): boolean (len(group),) side of each texel (True leaves) and the
+    _Plane that tells it, or None if the group cannot split.
     group : texel indices in ascending key order."""
     positions, normals = texels.positions_m[group], texels.normals[group]
     weight = texels.scalar_flux_w[group]
     if not weight.sum() > 0.0:
         weight = np.ones(len(group))
     weight = weight / weight.sum()
-    centred = positions - weight @ positions
-    spread = np.sqrt(max(float(weight @ np.einsum("ij,ij->i", centred, centred)), 1e-30))
-    # A normal difference of one radian weighs like one spread of position.
-    features = np.hstack([centred, (normals - weight @ normals) * spread])
+    plane = _Plane(weight @ positions, weight @ normals, 1.0, np.zeros(6), False)
+    centred = positions - plane.centre_m
+    plane.spread_m = np.sqrt(max(float(weight @ np.einsum("ij,ij->i", centred, centred)),
+                                 1e-30))
+    features = plane.features(positions, normals)
     covariance = (features * weight[:, None]).T @ features
     _, vectors = np.linalg.eigh(covariance)
-    side = features @ vectors[:, -1] > 0.0
+    plane.axis = vectors[:, -1]
+    side = features @ plane.axis > 0.0
     if side.all() or not side.any():
         return None
     # The part holding the smallest key keeps the cluster's number: independent of the
     # eigenvector's sign.
-    return side != side[0]
+    plane.flip = bool(side[0])
+    return side != plane.flip, plane
+
+
+@dataclass
+class _Plane:
+    """One split: texels whose features (position less centre_m, normal less the mean normal
+    times spread_m: a normal difference of one radian weighs like one spread of position)
+    lie on the positive side of axis (6,) leave the cluster, unless flip."""
+
+    centre_m: np.ndarray
+    normal: np.ndarray
+    spread_m: float
+    axis: np.ndarray
+    flip: bool
+
+    def features(self, positions_m: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        return np.hstack([positions_m - self.centre_m,
+                          (normals - self.normal) * self.spread_m])
+
+    def leaves(self, positions_m: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        return (self.features(positions_m, normals) @ self.axis > 0.0) != self.flip
 
 
 @dataclass
@@ -235,6 +271,9 @@ class Splits:
     budget: int
     """The run's budget: below INITIAL_CLUSTERS a run starts from one cluster instead."""
     rounds: list = field(default_factory=list)
+    whole: "_Whole | None" = None
+    """Where the run split a sample of the texels (_Whole.sample): all of them, whose labels
+    the splits' planes give."""
 
     def labels_within(self, budget: int) -> np.ndarray | None:
         """(n,) int64 labels of a run at this budget (numbered as the run numbers them), or
@@ -246,6 +285,7 @@ class Splits:
             return None
         labels = self.initial.copy()
         k = int(labels.max()) + 1 if len(labels) else 0
+        taken = []
         for ranked, moved in self.rounds:
             if k >= budget:
                 break
@@ -254,10 +294,101 @@ class Splits:
             if take < len(ranked) and any(moved[int(cluster)] is None for cluster in chosen):
                 return None
             # Splits go in label order, as the run makes them.
+            taken.append([])
             for cluster in sorted(int(cluster) for cluster in chosen):
                 if moved[cluster] is not None:
-                    labels[moved[cluster]] = k
+                    labels[moved[cluster][0]] = k
+                    taken[-1].append((cluster, k, moved[cluster][1]))
                     k += 1
+        if self.whole is not None:
+            return self.whole.labels(taken, self.budget)
+        return _numbered(labels, self.key)
+
+
+COARSE_TEXELS = 65536
+"""An adaptive run over more texels than this (or given a grid_sample) splits a sample of
+them, the texels a capture at BUDGET_RESOLUTION would have, and gives every texel its label
+from the splits' planes (_Whole): a finer capture costs about one pass over its texels per
+level of splits, not the splits' sorting, sampling and eigenvectors over all of them (issue
+#35: 41.7 s per million texels before). Without pixels, the sample is the COARSE_TEXELS
+texels of smallest hash."""
+
+
+def grid_sample(pixel_index: np.ndarray | None, image_shape, step: int):
+    """(s,) ascending indices of the texels on every step-th row and column of the capture's
+    image (rsm.ReflectiveShadowMap.coarse_step): the texels a capture at COARSE_RESOLUTION
+    holds, point-sampled on a grid as it samples them (a sample drawn by hash clumps, and
+    near a lit face its clumps were a fifth of the bounce there). None where step < 2 or
+    the pixels are not known (pixel_index (n,), image_shape (h, w))."""
+    if pixel_index is None or image_shape is None or step < 2:
+        return None
+    row, column = np.divmod(np.asarray(pixel_index, dtype=np.int64), int(image_shape[1]))
+    return np.flatnonzero((row % step == 0) & (column % step == 0))
+
+
+class _Whole:
+    """All the texels of a run that split a sample of them: positions_m (n, 3) m, normals
+    (n, 3), their position hashes (n,), and the sample's indices into them (s,), ascending."""
+
+    def __init__(self, positions_m, normals, landing, grid: np.ndarray | None = None):
+        """grid : the texels of a coarser capture's pixels (grid_sample), the sample's core;
+        None: the COARSE_TEXELS of smallest hash."""
+        self.positions_m = positions_m = np.asarray(positions_m, dtype=np.float64)
+        self.normals = normals = np.asarray(normals, dtype=np.float64)
+        self.key = key = estimate.position_hash(positions_m)
+        n = len(key)
+        smallest = (np.argpartition(key, COARSE_TEXELS)[:COARSE_TEXELS] if grid is None
+                    else np.asarray(grid, dtype=np.int64))
+        # Every facing the texels have (the first clusters), and every texel that a landing
+        # receiver's ray left from (estimate.cluster_visibility counts those by cluster).
+        codes = facing(normals)
+        by_code = np.lexsort((key, codes))
+        first = by_code[np.flatnonzero(np.diff(codes[by_code], prepend=-1))]
+        extra = [first] if landing is None else [first, landing.sources]
+        self.sample = np.unique(np.concatenate([smallest] + extra))
+        self.scale = n / len(self.sample)
+        """How many texels each sampled one stands for."""
+
+    def sampled(self, flux_w, area_m2, texel_size_m: float, landing):
+        """The sample as a run takes texels: (positions_m, normals, flux_w and area_m2 each
+        scaled by the texels a sampled one stands for, the texel edge of a capture that
+        coarse, landing with its sources indexing the sample or None)."""
+        pick, scale = self.sample, self.scale
+        if landing is not None:
+            landing = replace(landing, sources=np.searchsorted(pick, landing.sources))
+        return (self.positions_m[pick], self.normals[pick],
+                np.asarray(flux_w, dtype=np.float64)[pick] * scale,
+                np.asarray(area_m2, dtype=np.float64)[pick] * scale,
+                texel_size_m * np.sqrt(scale), landing)
+
+    def labels(self, taken: list, budget: int) -> np.ndarray:
+        """(n,) labels of all the texels after the rounds of splits taken, each a list of
+        (cluster, new label, _Plane), numbered as a run of this budget numbers them.
+
+        The texels are held sorted by cluster, each cluster one run of rows of position and
+        normal copies; a split reorders its run so that the texels that leave it come last,
+        and the new cluster is that tail. Each split reads one contiguous run: the replay
+        costs about the texels times the depth of the splits, in memory order."""
+        labels = _initial_labels(self.normals, budget)
+        order = np.argsort(labels, kind="stable")
+        positions, normals = self.positions_m[order], self.normals[order]
+        counts = np.bincount(labels, minlength=int(labels.max()) + 1)
+        starts = list(np.concatenate([[0], np.cumsum(counts)[:-1]]))
+        ends = list(np.cumsum(counts))
+        for splits in taken:
+            for cluster, new, plane in splits:
+                run = slice(starts[cluster], ends[cluster])
+                leaves = plane.leaves(positions[run], normals[run])
+                moved = np.concatenate([np.flatnonzero(~leaves), np.flatnonzero(leaves)])
+                for part in (order, positions, normals):
+                    part[run] = part[run][moved]
+                tail = ends[cluster] - int(leaves.sum())
+                starts.append(tail)
+                ends.append(ends[cluster])
+                ends[cluster] = tail
+        labels = np.empty(len(order), dtype=np.int64)
+        for cluster, (start, end) in enumerate(zip(starts, ends)):
+            labels[order[start:end]] = cluster
         return _numbered(labels, self.key)
 
 
@@ -288,7 +419,8 @@ def _numbered(labels: np.ndarray, key: np.ndarray) -> np.ndarray:
 def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: np.ndarray,
                          area_m2: np.ndarray, texel_size_m: float, budget: int,
                          error_target: float = 0.0, model: str = light_models.SPOT, landing=None,
-                         history: list | None = None, report_error: bool = True):
+                         history: list | None = None, report_error: bool = True,
+                         grid: np.ndarray | None = None):
     """Generator: yields the fraction done, returns (labels (n,) int64, estimated error at
     the receivers that steered the splits; estimated_error reports on held-out ones). With
     report_error False the error is None, unless error_target needs it: the splits alone need
@@ -301,7 +433,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     landing : estimate.Landing, receivers where the bounce light lands in the texels' frame
     (landing.py, seed estimate.LANDING_SEED), with or without a visibility test; None: the
     texels. history : a list to append the run's Splits to (Splits.labels_within gives the
-    labels of smaller budgets).
+    labels of smaller budgets). Given a grid (grid_sample), or over COARSE_TEXELS texels,
+    the splits are made on a sample of them (_Whole), and the error is the sample's.
     The splits aim at one light per texel of the same model (spots at one spot per texel:
     outdoor blocks, RSM 128, 26.3 % against 30.3 % aimed at Lambertian emitters; Cornell box,
     interior, monastery within a point either way), the reported estimate at Lambertian ones.
@@ -312,10 +445,16 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
     if n == 0:
         return np.empty(0, dtype=np.int64), 0.0
     steering = _steering(budget)
+    whole = None
+    if grid is not None or n > COARSE_TEXELS:
+        whole = _Whole(positions_m, normals, landing, grid)
+        positions_m, normals, flux_w, area_m2, texel_size_m, landing = whole.sampled(
+            flux_w, area_m2, texel_size_m, landing)
     texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, receivers=steering,
                      landing=landing, reference=model)
     labels = _initial_labels(texels.normals, budget)
-    splits = Splits(initial=labels.copy(), key=texels.key, steering=steering, budget=budget)
+    splits = Splits(initial=labels.copy(), key=texels.key, steering=steering, budget=budget,
+                    whole=whole)
     if history is not None:
         history.append(splits)
     k = int(labels.max()) + 1
@@ -337,6 +476,8 @@ def adaptive_label_steps(positions_m: np.ndarray, normals: np.ndarray, flux_w: n
             error = estimate.relative_error(total, texels.reference)
     if report_error:
         error = estimate.relative_error(total, texels.reference)
+    if whole is not None:
+        return splits.labels_within(budget), error
     return _numbered(labels, texels.key), error
 
 
@@ -454,18 +595,20 @@ def _split_round(texels: _Texels, labels: np.ndarray, ranked: np.ndarray, k: int
     """Split the clusters `ranked` of labels (n,) in place, in label order, the new ones
     numbered from k; those that cannot split marked so in splittable.
 
-    Returns (changed: [parent, new cluster] per split, moved: per ranked cluster the texels
-    that left it, or None, the next free label)."""
+    Returns (changed: [parent, new cluster] per split, moved: per ranked cluster (the texels
+    that left it, its _Plane), or None, the next free label)."""
     members, starts, found = texels.groups(labels, ranked)
     ends = np.append(starts[1:], len(members))
     changed = []
     moved = {}
     for start, end, cluster in zip(starts, ends, found):
-        side = _split(texels, members[start:end])
-        moved[int(cluster)] = None if side is None else members[start:end][side]
-        if side is None:
+        made = _split(texels, members[start:end])
+        if made is None:
+            moved[int(cluster)] = None
             splittable[cluster] = False
             continue
+        side, plane = made
+        moved[int(cluster)] = (members[start:end][side], plane)
         labels[members[start:end][side]] = k
         changed += [cluster, k]
         k += 1
@@ -474,32 +617,42 @@ def _split_round(texels: _Texels, labels: np.ndarray, ranked: np.ndarray, k: int
 
 def anchored(lights: AggregateLights, positions_m: np.ndarray, normals: np.ndarray,
              texel_size_m: float) -> AggregateLights:
-    """The same lights, each at its cluster's texel nearest the cluster's mean; radius_m
-    measured from there. positions_m, normals : (n, 3) of the texels lights.labels index."""
-    texels = _Anchoring(positions_m, texel_size_m)
-    members, starts, found = texels.groups(lights.labels)
-    anchor, _ = _Texels.anchors(texels, members, starts)
+    """The same lights, each at its cluster's texel nearest the cluster's mean (of equal
+    distances to 1e-6 texel², the smallest position hash); radius_m measured from there.
+    positions_m, normals : (n, 3) of the texels lights.labels index.
+
+    The texels are sorted by label only (a radix sort), not by hash within each cluster as
+    the adaptive run's own anchors are: the means, summed in the texels' order, are rounded
+    to estimate.HASH_GRID_M so that the order does not show, and only the nearest few are
+    hashed. Over 700,000 texels this took 0.53 s before, and it runs twice a bake."""
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    labels, k = lights.labels, lights.count
+    order = np.argsort(labels.astype(np.uint16) if k <= 65536 else labels, kind="stable")
+    sorted_m = positions_m[order]
+    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
+    counts = np.diff(np.append(starts, len(order)))
+    group = np.repeat(np.arange(len(starts)), counts)
+    grid = estimate.HASH_GRID_M
+    mean = np.round(np.add.reduceat(sorted_m, starts, axis=0) / counts[:, None] / grid) * grid
+    offset = sorted_m - mean[group]
+    distance2 = np.einsum("ij,ij->i", offset, offset)
+    rounded = np.round(distance2 / float(texel_size_m) ** 2 * 1e6)
+    nearest = np.flatnonzero(rounded == np.minimum.reduceat(rounded, starts)[group])
+    pick = np.lexsort((estimate.position_hash(sorted_m[nearest]), group[nearest]))
+    first = nearest[pick[np.flatnonzero(np.diff(group[nearest][pick], prepend=-1))]]
+    found = labels[order[starts]]
     position = np.empty_like(lights.positions_m)
-    position[found] = positions_m[anchor]
-    offset = positions_m - position[lights.labels]
-    radius = np.zeros(lights.count)
-    np.maximum.at(radius, lights.labels, np.sqrt(np.einsum("ij,ij->i", offset, offset)))
+    position[found] = sorted_m[first]
+    offset = sorted_m - sorted_m[first][group]
+    radius = np.zeros(k)
+    radius[found] = np.sqrt(np.maximum.reduceat(np.einsum("ij,ij->i", offset, offset), starts))
     return replace(lights, positions_m=position, radius_m=radius)
-
-
-class _Anchoring(_Texels):
-    """The part of _Texels that anchoring needs (no receivers)."""
-
-    def __init__(self, positions_m, texel_size_m):  # noqa: D107 - no estimate needed
-        self.positions_m = np.asarray(positions_m, dtype=np.float64)
-        self.normals = np.zeros_like(self.positions_m)
-        self.texel_size_m = float(texel_size_m)
-        self.key = estimate.position_hash(self.positions_m)
 
 
 def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_m2,
                     texel_size_m: float, model: str = light_models.SPOT, landing=None,
-                    area=None, returned_share: np.ndarray | None = None) -> float:
+                    area=None, returned_share: np.ndarray | None = None,
+                    grid: np.ndarray | None = None) -> float:
     """Estimated error (fraction) of emitted lights against one Lambertian light per texel
     (held_out.held_out_error), at the held-out receivers (not those that steered the adaptive
     splits): landing receivers of seed estimate.HELD_OUT_SEED if given, else texels.
@@ -510,9 +663,23 @@ def estimated_error(lights: AggregateLights, positions_m, normals, flux_w, area_
     emitted (solve.AreaShape, one per light) or None: then each area light is one softened
     point. returned_share : (k,) the share of each light's flux its return light sends back
     (solve.SunLights.returned_share), None for none.
+
+    Given a grid (grid_sample), or over COARSE_TEXELS texels, the figure is taken on the
+    sample the adaptive splits take (_Whole), as a capture at RSM 256 would give it: finer
+    texels resolve the bounce next to a lit face (a receiver 5 cm from a sunlit table: 3.3
+    W/m² from the texels at RSM 256, 5.7 at 1024), where the landing receivers crowd and
+    which no cluster's light can follow. On all the texels the figure rose with the
+    resolution (the interior's adaptive spots: 50% at RSM 256, 101% at 512) while Cycles
+    found the lights better (11.6% against 17.2%), and the choice against the thesis
+    clustering shipped the thesis's lights (24.2%).
     """
     if lights.count == 0:
         return 0.0
+    if grid is not None or len(positions_m) > COARSE_TEXELS:
+        whole = _Whole(positions_m, normals, landing, grid)
+        positions_m, normals, flux_w, area_m2, texel_size_m, landing = whole.sampled(
+            flux_w, area_m2, texel_size_m, landing)
+        lights = replace(lights, labels=lights.labels[whole.sample])
     texels = _Texels(positions_m, normals, flux_w, area_m2, texel_size_m, held_out=True,
                      landing=landing)
     ids = None
@@ -537,7 +704,7 @@ def budget_decision(report) -> Decision:
     """What an adaptive bake (settings.BakeReport) decided, for the panel, CLI and JSON."""
     settings = report.settings
     target = settings["error_target"]
-    budget = settings["light_budget"] or default_budget(report.texels)
+    budget = settings["light_budget"] or default_budget(report.texels, settings["resolution"])
     return Decision(
         effect="light budget",
         decided=f"{report.lights} of at most {budget} lights, split where the estimated "

@@ -15,6 +15,12 @@ import numpy as np
 MIN_COS_INCIDENCE = 0.05
 
 
+COARSE_RESOLUTION = 256
+"""The capture size a finer capture's lights are made as if at: its texel count sets the
+adaptive budget (refine.default_budget), its pixels are the sample the adaptive splits and
+the estimates take (refine.grid_sample)."""
+
+
 @dataclass(frozen=True)
 class ReflectiveShadowMap:
     """Lit texels of one sun, in world space.
@@ -68,6 +74,12 @@ class ReflectiveShadowMap:
             self, positions_m=self.positions_m[keep], normals=self.normals[keep],
             flux_w=self.flux_w[keep], surface_area_m2=self.surface_area_m2[keep],
             pixel_index=None if self.pixel_index is None else self.pixel_index[keep])
+
+    @property
+    def coarse_step(self) -> int:
+        """Texels of this map along one texel of a capture at COARSE_RESOLUTION of the same
+        frame: round(resolution / COARSE_RESOLUTION), at least 1."""
+        return max(1, int(round(self.resolution / COARSE_RESOLUTION)))
 
     @property
     def level_size_m(self) -> float:

@@ -109,8 +109,8 @@ its own light, and a number like 1e-320 would underflow the texel grid's arithme
 MODE = Setting(
     "mode", "Mode", "How the bounce light becomes lights", "adaptive", choices=(
         Choice("adaptive", "Adaptive", "Adds lights where the bounce light is least "
-                                       "faithful until the light budget (2% of the texels if "
-                                       "0) is spent"),
+                                       "faithful until the light budget (if 0, 2% of the texels "
+                                       "a 256 capture has) is spent"),
         Choice("thesis", "Clustered", "Groups neighbouring surfaces that face the same way and "
                                       "share a color into few lights, the method this add-on "
                                       "started from"),
@@ -164,7 +164,7 @@ BAKE = (
     Setting("bounce_intensity", "Bounce Intensity", "Brightens or dims every bounce light at "
             "once, with no re-bake", 1.0, low=0.0, soft_high=4.0, flag="--intensity"),
     Setting("light_budget", "Light Budget", "Most bounce lights in the scene, kept ones "
-            "included, or 0 for no limit (Adaptive: 2% of the texels)", 0, low=0,
+            "included, or 0 for no limit (Adaptive: 2% of the texels of a 256 capture)", 0, low=0,
             high=1_000_000, soft_high=4096, flag="--budget"),
     Setting("shadows", "Shadows", "Which bounce lights cast shadows", "AUTO", choices=(
         Choice("ON", "On", "Every bounce light casts shadows: slowest, no leaks"),

@@ -147,7 +147,7 @@ def _better(rsm, settings: BakeSettings, level: Level, adaptive: SunLights,
     errors = tuple(refine.estimated_error(
         candidate.lights, local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2,
         rsm.texel_size_m, settings.light_model, held_out, candidate.area,
-        candidate.returned_share) for candidate in (adaptive, thesis))
+        candidate.returned_share, coarse_grid(rsm)) for candidate in (adaptive, thesis))
     chosen = thesis if errors[1] < choice.MARGIN * errors[0] else adaptive
     chosen.estimated_error = errors[1] if chosen is thesis else errors[0]
     chosen.decisions.append(choice.choice_decision(
@@ -232,11 +232,18 @@ def clustered_steps(rsm: ReflectiveShadowMap, settings: BakeSettings, limits: Ma
     return lights
 
 
+def coarse_grid(rsm: ReflectiveShadowMap) -> np.ndarray | None:
+    """The texels of rsm that a capture at refine.BUDGET_RESOLUTION would have
+    (refine.grid_sample): what the adaptive splits and the estimates take at finer sizes."""
+    return refine.grid_sample(rsm.pixel_index, rsm.image_shape, rsm.coarse_step)
+
+
 def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier,
                           budget: int | None = None):
     """Generator of the adaptive mode's (labels (n,), the refine.Splits that tell labels of
     smaller budgets or None): an earlier run's where they tell."""
-    budget = budget or settings.light_budget or refine.default_budget(rsm.texel_count)
+    budget = (budget or settings.light_budget
+              or refine.default_budget(rsm.texel_count, rsm.resolution))
     labels = earlier.labels_within(budget) if earlier is not None else None
     if labels is not None:
         return labels, earlier
@@ -244,7 +251,7 @@ def _adaptive_label_steps(rsm, local_m, settings, receivers, history, earlier,
     labels, _ = yield from refine.adaptive_label_steps(
         local_m, rsm.normals, rsm.flux_w, rsm.surface_area_m2, rsm.texel_size_m,
         budget, settings.error_target, settings.light_model, receivers, made,
-        report_error=False)
+        report_error=False, grid=coarse_grid(rsm))
     if history is not None:
         history.extend(made)
     return labels, made[0] if made else None
@@ -258,7 +265,8 @@ def _unblinded_steps(rsm, local_m, settings, receivers, lights, splits, decision
     key = estimate.position_hash(local_m)
     args = (local_m, rsm.normals, rsm.surface_area_m2, key, rsm.texel_size_m)
     found = unblind.blind(receivers.visible, lights, *args)
-    budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+    budget = settings.light_budget or refine.default_budget(rsm.texel_count,
+                                                            rsm.resolution)
     wanted = min(int(found.sum()), int(unblind.MAX_SHARE * budget))
     split = 0
     if wanted:
@@ -372,7 +380,8 @@ def _with_return_lights(rsm, settings, limits, level, sun_color, steering, histo
     wanted, clusters once more to fewer lights, kept only if some of them still want one."""
     rays = landing.return_rays(level.rays, rsm.positions_m, rsm.normals, rsm.flux_w,
                                rsm.origin_m, returning.RAYS, returning.SEED, level.reach_m)
-    budget = settings.light_budget or refine.default_budget(rsm.texel_count)
+    budget = settings.light_budget or refine.default_budget(rsm.texel_count,
+                                                            rsm.resolution)
 
     def shares_of(candidate: SunLights):
         lights = candidate.lights

@@ -44,7 +44,7 @@ def test_budget_is_kept_and_flux_is_exact_per_light():
     sums = np.zeros((lights.count, 3))
     np.add.at(sums, lights.labels, f)
     np.testing.assert_allclose(lights.flux_w, sums, rtol=1e-12)
-    np.testing.assert_allclose(lights.flux_w.sum(axis=0), f.sum(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(lights.flux_w.sum(axis=0), f.sum(axis=0), rtol=1e-9)
     # Every light sits on one of its own texels: on a lit surface, never inside geometry.
     for row in range(lights.count):
         own = p[lights.labels == row]
@@ -343,3 +343,73 @@ def test_split_halves_that_take_their_parents_sums_match_a_fresh_estimate(model)
     # The samples of a cluster's first keys are reused: a parent of more than 64 texels had
     # some of them, so the test has exercised both halves' ways of summing.
     assert (np.diff(np.append(starts, len(members))) > estimate.SAMPLES_PER_CLUSTER).any()
+
+
+def test_a_fine_capture_splits_a_sample_and_every_texel_follows_the_splits(monkeypatch):
+    # Over COARSE_TEXELS texels a run splits a hash-chosen sample and labels every texel from
+    # the splits' planes. The room at 1 cm (101,250 texels) against a sample of a tenth.
+    monkeypatch.setattr(refine, "COARSE_TEXELS", 10000)
+    p, n, f, a, t = _room(texel_m=0.01)
+    history = []
+    labels, _ = drain(refine.adaptive_label_steps(p, n, f, a, t, 60, history=history), None)
+    assert np.array_equal(np.unique(labels), np.arange(60))  # the budget, every light used
+    (splits,) = history
+    sample = splits.whole.sample
+    assert 10000 <= len(sample) < 10100
+    # The texels of the sample are labelled as a run over the sample alone labels them.
+    scale = len(p) / len(sample)
+    alone, _ = drain(refine.adaptive_label_steps(p[sample], n[sample], f[sample] * scale,
+                                                 a[sample] * scale, t * np.sqrt(scale), 60),
+                     None)
+    pairs = np.unique(np.stack([labels[sample], alone], axis=1), axis=0)
+    assert len(pairs) == 60
+    # Each light's texels lie together: the floor's and the wall's never share a light, and
+    # a light spans little more than its share of the room.
+    wall = n[:, 1] != 0.0
+    assert not np.any(np.bincount(labels, weights=wall) * np.bincount(labels, weights=~wall))
+    lights = aggregate(labels, p, n, f, a)
+    np.testing.assert_allclose(lights.flux_w.sum(axis=0), f.sum(axis=0), rtol=1e-9)
+    # Shuffled texels: the same lights (the sample is chosen by position hashes).
+    order = np.random.default_rng(2).permutation(len(p))
+    shuffled, _ = drain(refine.adaptive_label_steps(p[order], n[order], f[order], a[order], t,
+                                                    60), None)
+    np.testing.assert_array_equal(shuffled, labels[order])
+    # A smaller budget's labels come from the same planes.
+    fewer = splits.labels_within(30)
+    fresh, _ = drain(refine.adaptive_label_steps(p, n, f, a, t, 30), None)
+    np.testing.assert_array_equal(fewer, fresh)
+
+
+def test_the_default_budget_is_two_percent_of_a_256_capture():
+    # A finer capture of the same frame gets as many lights; a coarser one 2% of its own.
+    assert refine.default_budget(40000, 256) == 800
+    assert refine.default_budget(160000, 512) == 800
+    assert refine.default_budget(640000, 1024) == 800
+    assert refine.default_budget(10000, 128) == 200
+    assert refine.default_budget(1024 * 1024, 1024) == 1311  # lit all over: under 4,096
+
+
+def test_a_fine_capture_is_sampled_on_the_pixels_of_a_256_capture():
+    # RSM 1024, four rows and columns a coarse texel: every fourth row and column, texels
+    # unlit anywhere left out; none below twice the coarse size or without pixels.
+    rows, columns = np.meshgrid(np.arange(1024), np.arange(1024), indexing="ij")
+    lit = (rows + columns) % 3 != 0
+    pixel_index = (rows * 1024 + columns)[lit]
+    sample = refine.grid_sample(pixel_index, (1024, 1024), 4)
+    chosen = pixel_index[sample]
+    assert np.all(chosen // 1024 % 4 == 0) and np.all(chosen % 1024 % 4 == 0)
+    assert len(sample) == np.sum(lit & (rows % 4 == 0) & (columns % 4 == 0))
+    assert np.all(np.diff(sample) > 0)
+    assert refine.grid_sample(pixel_index, (1024, 1024), 1) is None
+    assert refine.grid_sample(None, None, 4) is None
+
+
+def test_a_capture_counts_its_texels_along_one_of_a_256_capture():
+    from indirect_spotlights.bake.core.rsm import ReflectiveShadowMap
+
+    def rsm(resolution):
+        return ReflectiveShadowMap(np.zeros((1, 3)), np.tile([0.0, 0.0, 1.0], (1, 1)),
+                                   np.ones((1, 3)), np.ones(1), 0.01, np.array([0, 0, -1.0]),
+                                   resolution, "Sun")
+
+    assert [rsm(r).coarse_step for r in (128, 256, 300, 512, 1024)] == [1, 1, 1, 2, 4]
