@@ -140,10 +140,17 @@ def remove_generated(scene: bpy.types.Scene) -> int:
     """Delete every generated light (objects and their light data) and forget their
     sources: afterwards the scene is as before the first bake. Returns how many."""
     objects = generated_lights(scene)
-    data = {ob.data for ob in objects if ob.data.users <= 1}
-    bpy.data.batch_remove(ids=list(objects) + list(data))
+    removed(objects, [ob.data for ob in objects if ob.data.users <= 1])
     scene.indirect_spotlights.sources.clear()
     return len(objects)
+
+
+def removed(objects: list, data: list) -> None:
+    """Delete the objects, then the light data (no other user) they held. Blender's
+    batch_remove costs more than linearly in what it deletes at once; objects and their data
+    in one call took twice as long (benchmarks/clear_speed.py)."""
+    bpy.data.batch_remove(ids=list(objects))
+    bpy.data.batch_remove(ids=list(dict.fromkeys(data)))
 
 
 def _new_light(name: str) -> bpy.types.Object:
@@ -269,8 +276,7 @@ def _rotation(light: light_records.LightRecord) -> Quaternion:
 
 
 def _discard(objects: list[bpy.types.Object]) -> None:
-    data = [ob.data for ob in objects]
-    bpy.data.batch_remove(ids=list(objects) + data)
+    removed(objects, [ob.data for ob in objects])
 
 
 def _shines(sun: bpy.types.Object | None) -> bool:
@@ -390,8 +396,7 @@ def emit(scene: bpy.types.Scene, batches: list[LightBatch], keep_edits: bool = T
     used = set(reused)
     surplus = [ob for ob in free if ob not in used]
     if surplus:
-        data = [ob.data for ob in surplus if ob.data.users <= 1]
-        bpy.data.batch_remove(ids=surplus + data)
+        removed(surplus, [ob.data for ob in surplus if ob.data.users <= 1])
     return objects
 
 
