@@ -65,6 +65,8 @@ METHODS = {
     "thesis-area": dict(mode="thesis", light_model="AREA"),
     "spots-own": dict(mode="adaptive", light_model="SPOT"),
     "area-own": dict(mode="adaptive", light_model="AREA"),
+    "spots-unmerged": dict(mode="adaptive", light_model="SPOT"),
+    "area-unmerged": dict(mode="adaptive", light_model="AREA"),
     "spots-on": dict(mode="adaptive", light_model="SPOT", shadows="ON"),
     "area-on": dict(mode="adaptive", light_model="AREA", shadows="ON"),
     # Live's drafts (bake/blender/live.py draft_settings, DRAFT_FIXED), and the thesis
@@ -73,7 +75,8 @@ METHODS = {
     "thesis-draft": dict(mode="thesis", shadows="ON"),
 }
 FIXED = {"draft": ("reach",), "thesis-draft": ("reach",), "spots-own": ("choice",),
-         "area-own": ("choice",)}
+         "area-own": ("choice",), "spots-unmerged": ("choice", "reach"),
+         "area-unmerged": ("choice", "reach")}
 """The decisions a method's bakes make the fixed way (BakeSettings.fixed_effects)."""
 DEFAULT_METHODS = ("thesis", "spots", "area", "texel")
 DARK = ("nave", "hall", "basilica", "castle")
@@ -84,6 +87,8 @@ LABELS = {"thesis": "thesis defaults", "spots": "adaptive spots", "area": "adapt
           "thesis-area": "thesis, area lights",
           "spots-own": "adaptive spots, never the thesis",
           "area-own": "adaptive area, never the thesis",
+          "spots-unmerged": "adaptive spots, no negligible-light merge (nor reach)",
+          "area-unmerged": "adaptive area, no negligible-light merge (nor reach)",
           "texel": "one spot per texel (shadows On)", "spots-on": "adaptive spots, shadows On",
           "area-on": "adaptive area, shadows On", "draft": "Live draft (grid)",
           "thesis-draft": "Live draft before (thesis, shadows On)"}
