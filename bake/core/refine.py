@@ -342,8 +342,12 @@ class _Whole:
         # Every facing the texels have (the first clusters), and every texel that a landing
         # receiver's ray left from (estimate.cluster_visibility counts those by cluster).
         codes = facing(normals)
-        by_code = np.lexsort((key, codes))
-        first = by_code[np.flatnonzero(np.diff(codes[by_code], prepend=-1))]
+        first = []
+        for code in range(6):  # the smallest key of each facing: six passes, no sort
+            members = np.flatnonzero(codes == code)
+            if len(members):
+                first.append(members[np.argmin(key[members])])
+        first = np.array(first, dtype=np.int64)
         extra = [first] if landing is None else [first, landing.sources]
         self.sample = np.unique(np.concatenate([smallest] + extra))
         self.scale = n / len(self.sample)
